@@ -1,0 +1,62 @@
+"""Timing helpers and scalable games for scripts/bench_riccati.py."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.linalg as sla
+
+from . import presets
+from .coupled_riccati import solve_nash_care
+
+
+def median_time(fn, repeats=30, warmup=2):
+    for _ in range(warmup):
+        fn()
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def scaled_game(n_joints, n_players, alpha=presets.ALPHA):
+    """The default game's weights tiled over n_joints joints, for n_players players.
+
+    Players beyond the second weight e1 like player 1 with a third of its weight and
+    pay 0.5 I on each other player's input and 5 I on their own.
+    """
+    reps = -(-n_joints // 7)
+    tile = lambda M7: np.kron(np.eye(reps), M7)[:n_joints, :n_joints]
+    def big(Q14):
+        blocks = [[tile(Q14[:7, :7]), tile(Q14[:7, 7:])], [tile(Q14[7:, :7]), tile(Q14[7:, 7:])]]
+        return np.block(blocks)
+    Qs = [big(presets.default_Q()), big(presets.paper_L())]
+    I = np.eye(n_joints)
+    R = [[10 * I, I], [I, 7.5 * I]]
+    for k in range(2, n_players):
+        Qs.append(big(presets.default_Q()) / 3.0)
+        for row in R:
+            row.append(0.5 * I)
+        R.append([0.5 * I] * k + [5.0 * I])
+    return presets.game_from_weights(Qs[:n_players], [r[:n_players] for r in R[:n_players]],
+                                     alpha, n_joints=n_joints)
+
+
+def lqr_reference(game):
+    """Drake's LQR on the same A with the stacked B, Q_1 and block-diagonal R_ii."""
+    from pydrake.systems.controllers import LinearQuadraticRegulator
+
+    Ball = np.hstack(game.B)
+    Rt = sla.block_diag(*[game.R[i][i] for i in range(game.N)])
+    return lambda: LinearQuadraticRegulator(game.A, Ball, game.Q[0], Rt)
+
+
+def bench_row(game, repeats=30, method="auto"):
+    sol = solve_nash_care(game, method=method)
+    t_nash = median_time(lambda: solve_nash_care(game, method=method), repeats)
+    t_lqr = median_time(lqr_reference(game), repeats)
+    return dict(n=game.n, N=game.N, method=method, nash_ms=1e3 * t_nash, lqr_ms=1e3 * t_lqr,
+                ratio=t_nash / t_lqr, residual=sol.residual, iterations=sol.iterations)

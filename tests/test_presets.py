@@ -1,0 +1,87 @@
+"""The presets: the paper's numbers verbatim, the documented choices, the default game."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import MultibodyPlant
+
+import analysis as an
+import models
+from analysis import presets
+
+
+def test_paper_weights_verbatim():
+    Q = presets.paper_Q()
+    np.testing.assert_array_equal(np.diag(Q)[:7], [7, 9, 7, 10, 5, 8, 5])
+    np.testing.assert_array_equal(Q[:7, 7:], 6 * np.eye(7))
+    np.testing.assert_array_equal(Q[7:, 7:], 0.5 * np.diag([7, 9, 7, 10, 5, 8, 5]))
+    L = presets.paper_L()
+    np.testing.assert_array_equal(np.diag(L)[:7], [7, 9, 70, 15, 25, 80, 25])
+    # Symmetric part of the printed blocks L12 = -6 I, L21 = 10 I.
+    np.testing.assert_array_equal(L[:7, 7:], 2 * np.eye(7))
+    np.testing.assert_array_equal(L, L.T)
+    g = presets.paper_game(quiet=True)
+    np.testing.assert_array_equal(g.R[0][0], 10 * np.eye(7))
+    np.testing.assert_array_equal(g.R[0][1], np.eye(7))
+    np.testing.assert_array_equal(g.R[1][0], np.eye(7))
+    np.testing.assert_array_equal(g.R[1][1], 7.5 * np.eye(7))
+
+
+def test_paper_Q_is_indefinite_as_the_spec_says():
+    lam = np.linalg.eigvalsh(presets.paper_Q())[0]
+    # Per joint block [[q, 6], [6, q/2]]: smallest eigenvalue (3q/2 - sqrt(q^2/4 + 144))/2,
+    # most negative at q = 5.
+    q = 5.0
+    assert lam == pytest.approx((1.5 * q - np.sqrt(q * q / 4 + 144)) / 2, rel=1e-12)
+    assert lam == pytest.approx(-2.38, abs=0.005)
+    with pytest.raises(an.GameSpecError, match=r"Q\[0\]: not positive semi-definite"):
+        presets.game_from_weights([presets.paper_Q(), presets.paper_L()],
+                                  [[presets.R11, presets.R12], [presets.R21, presets.R22]])
+    with pytest.warns(an.IndefiniteWeightWarning, match=r"Q\[0\] has smallest eigenvalue -2.37"):
+        presets.paper_game()
+    text = " ".join(presets.paper_departures())
+    for needed in ("-2.3788", "S0, E0, W0, W1, W2", "L22", "alpha", "1/2", "trajectory"):
+        assert needed in text
+
+
+def test_default_game_is_psd_and_nearest_per_joint():
+    Q = presets.default_Q()
+    assert np.linalg.eigvalsh(Q)[0] == pytest.approx(presets.Q_FLOOR, rel=1e-9)
+    P = presets.paper_Q()
+    for k in range(7):
+        idx = np.ix_([k, 7 + k], [k, 7 + k])
+        w_paper = np.linalg.eigvalsh(P[idx])
+        w_new = np.linalg.eigvalsh(Q[idx])
+        np.testing.assert_allclose(w_new, np.maximum(w_paper, presets.Q_FLOOR), rtol=1e-12)
+    # Joints whose blocks were PSD are untouched.
+    for k in (1, 3):
+        np.testing.assert_allclose(Q[np.ix_([k, 7 + k], [k, 7 + k])],
+                                   P[np.ix_([k, 7 + k], [k, 7 + k])], rtol=1e-12)
+    g = presets.default_game()
+    assert not g.indefinite
+    assert an.certify_nash(g, an.solve_nash_care(g)).ok
+
+
+def test_alpha_is_the_one_the_analysis_chooses():
+    plant = MultibodyPlant(0.0)
+    arm = models.add_baxter_arm(plant)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    lim = models.arm_limits(plant, arm)
+    rng = np.random.default_rng(0)
+    rows = np.zeros(7)
+    for _ in range(300):
+        plant.SetPositions(ctx, rng.uniform(lim["lower"], lim["upper"]))
+        rows = np.maximum(rows, np.abs(plant.CalcMassMatrix(ctx)).sum(axis=1))
+    budget = 0.25 * lim["effort"] / rows
+    choice = presets.choose_alpha(presets.default_game, 0.05, budget)
+    assert choice.alpha == presets.ALPHA
+    by_alpha = {row[0]: row for row in choice.table}
+    assert by_alpha[0.5][2] > 5.0 >= by_alpha[presets.ALPHA][2]
+    assert all(row[3] < 1.0 for row in choice.table)
+
+
+def test_preset_lookup_errors():
+    with pytest.raises(ValueError, match="preset: 'nope' is unknown"):
+        presets.preset_game("nope")
+    with pytest.raises(ValueError, match="n_players"):
+        presets.preset_game("default", n_players=5)

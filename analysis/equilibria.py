@@ -66,7 +66,7 @@ def _scalar_two_player_candidates(game):
     return cands
 
 
-def find_equilibria(game: LQGame, n_starts=32, seed=0, tol=1e-10, _solve=True):
+def find_equilibria(game: LQGame, n_starts=32, seed=0, tol=1e-12, _solve=True):
     """Every distinct stabilising feedback Nash equilibrium found, as NashSolutions.
 
     Scalar two-player games: exact (all real roots of the resultant quartic, each

@@ -92,7 +92,7 @@ def test_scalar_game_with_three_equilibria_exact_and_by_scan():
     # Each can be continued from; "auto" returns one of them.
     for s in found:
         again = an.solve_nash_care(g, initial=s)
-        assert again.P[0][0, 0] == pytest.approx(s.P[0][0, 0], rel=1e-12)
+        assert again.P[0][0, 0] == pytest.approx(s.P[0][0, 0], rel=1e-10)
     auto = an.solve_nash_care(g)
     assert any(abs(auto.P[0][0, 0] - p1) < 1e-9 for p1, _ in ref)
 

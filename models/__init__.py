@@ -30,9 +30,23 @@ def _resolve(file, url):
     return Path(file)
 
 
-def _add(plant, file, url, what):
+def _scaled_inertia_urdf(path, mass_scale):
+    """The URDF text with every link's mass and inertia multiplied by mass_scale."""
+    tree = ET.parse(path)
+    for inertial in tree.getroot().iter("inertial"):
+        m = inertial.find("mass")
+        m.set("value", repr(float(m.get("value")) * mass_scale))
+        inertia = inertial.find("inertia")
+        for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+            inertia.set(key, repr(float(inertia.get(key)) * mass_scale))
+    return ET.tostring(tree.getroot(), encoding="unicode")
+
+
+def _add(plant, file, url, what, mass_scale=1.0):
     from pydrake.multibody.parsing import Parser
 
+    if not (np.isfinite(mass_scale) and mass_scale > 0):
+        raise ValueError(f"mass_scale: must be a positive number, got {mass_scale}")
     path = _resolve(file, url)
     if not path.is_file():
         raise ModelFileError(f"{what} model file not found: {path} (regenerate it with "
@@ -44,7 +58,10 @@ def _add(plant, file, url, what):
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(MODELS_DIR / "package.xml"))
     try:
-        if file is None:
+        if mass_scale != 1.0:
+            instances = parser.AddModelsFromString(_scaled_inertia_urdf(path, mass_scale),
+                                                   path.suffix.lstrip("."))
+        elif file is None:
             instances = parser.AddModels(url=url)
         else:
             instances = parser.AddModels(file_name=str(path))
@@ -54,9 +71,30 @@ def _add(plant, file, url, what):
     return instances[0]
 
 
-def add_baxter_arm(plant, file=None):
-    """Add the left arm (welded to the world at its mount) to `plant`; its model instance."""
-    return _add(plant, file, ARM_URL, "arm")
+def add_baxter_arm(plant, file=None, mass_scale=1.0, payload_kg=0.0):
+    """Add the left arm (welded to the world at its mount) to `plant`; its model instance.
+
+    mass_scale multiplies every link's mass and inertia (a deliberately wrong model);
+    payload_kg welds a solid sphere of that mass (radius 3 cm) at the gripper point.
+    """
+    instance = _add(plant, file, ARM_URL, "arm", mass_scale)
+    if payload_kg:
+        add_payload(plant, instance, payload_kg)
+    return instance
+
+
+def add_payload(plant, instance, mass, radius=0.03):
+    """Weld a solid sphere of `mass` kg, centred at the gripper point, to the hand."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.tree import SpatialInertia
+
+    if not (np.isfinite(mass) and mass > 0):
+        raise ValueError(f"payload_kg: must be a positive mass in kg, got {mass}")
+    body = plant.AddRigidBody("payload", instance,
+                              SpatialInertia.SolidSphereWithMass(mass, radius))
+    plant.WeldFrames(plant.GetFrameByName(GRIPPER_FRAME, instance), body.body_frame(),
+                     RigidTransform())
+    return body
 
 
 def add_pick_and_place_scene(plant, file=None):

@@ -1,0 +1,179 @@
+"""The Nash-controlled pick-and-place, exact model: the closed loop is exactly linear."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from pydrake.multibody.tree import MultibodyForces
+
+import analysis as an
+import diagrams
+import models
+from diagrams import ScenarioConfig
+from systems import SmoothJointTrajectory
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    return diagrams.simulate(ScenarioConfig(preset="paper"))
+
+
+def linear_prediction(A_cl, e0, t):
+    return np.array([sla.expm(A_cl * tk) @ e0 for tk in t])
+
+
+def test_plan_reaches_targets_and_clears_obstacle():
+    plan = diagrams.plan_pick_and_place(20.0)
+    traj = plan.trajectory
+    assert traj.duration == pytest.approx(20.0)
+    assert np.max(plan.target_errors) <= 0.01
+    assert plan.obstacle_clearance >= 0.05 and plan.block_clearance >= 0.05
+    assert plan.peak_speed_ratio <= 1.0
+    # At rest at both ends; C2: velocity and acceleration continuous (finite differences
+    # of the analytic derivatives agree, and no jumps across the knots).
+    for t in (0.0, traj.end_time):
+        _, v, a = traj.eval(t)
+        assert np.max(np.abs(v)) == 0.0 and np.max(np.abs(a)) == 0.0
+    h = 1e-6
+    for t in list(traj.times[1:-1]) + [3.3, 9.1, 15.2]:
+        q0, v0, a0 = traj.eval(t - h)
+        q1, v1, a1 = traj.eval(t + h)
+        np.testing.assert_allclose((q1 - q0) / (2 * h), traj.eval(t)[1], atol=1e-6)
+        np.testing.assert_allclose((v1 - v0) / (2 * h), traj.eval(t)[2], atol=1e-5)
+        assert np.max(np.abs(a1 - a0)) < 1e-4
+
+
+def test_error_is_exactly_the_linear_prediction(paper_run):
+    r = paper_run
+    h = r.handles
+    pred = linear_prediction(h.solution.A_cl, h.e0, r.t)
+    assert np.max(np.abs(r.e[0] - h.e0)) < 1e-12
+    assert np.max(np.abs(r.e - pred)) <= 1e-6
+    assert np.max(np.abs(r.e[:, :7])) > 1e-3       # the run did start with an error
+
+
+def test_costs_reach_the_game_values(paper_run):
+    r = paper_run
+    h = r.handles
+    for i, P in enumerate(h.solution.P):
+        value = 0.5 * h.e0 @ P @ h.e0
+        assert r.J[-1, i] == pytest.approx(value, rel=1e-4)
+    assert r.metrics["cost_relative_gap"][0] <= 1e-4
+
+
+def test_final_error_and_torque_is_M_h(paper_run):
+    r = paper_run
+    assert np.max(np.abs(r.e[-1, :7])) <= 1e-6
+    assert r.metrics["final_error_max_rad"] <= 1e-6
+    # At convergence tau = M h = M qdd_des + C q' + g + damping (eq. (6) with e = 0),
+    # from the simulated plant's own terms, computed independently of the law.
+    h = r.handles
+    plant = h.plant
+    ctx = plant.CreateDefaultContext()
+    damping = models.arm_limits(plant, h.arm)["damping"]
+    checked = 0
+    for k in np.nonzero(r.t >= 14.0)[0][::50]:
+        plant.SetPositionsAndVelocities(ctx, np.concatenate([r.q[k], r.v[k]]))
+        _, _, qdd_des = h.trajectory.eval(r.t[k])
+        Mh = (plant.CalcMassMatrix(ctx) @ qdd_des + plant.CalcBiasTerm(ctx)
+              - plant.CalcGravityGeneralizedForces(ctx) + damping * r.v[k])
+        assert np.max(np.abs(r.tau[k] - Mh)) <= 1e-4 * max(1.0, np.max(np.abs(Mh)))
+        checked += 1
+    assert checked >= 10
+
+
+def test_same_trajectories_as_drakes_inverse_dynamics_controller(paper_run):
+    from pydrake.systems.analysis import Simulator  # noqa: F401
+    r = paper_run
+    cfg = r.config
+    K = sum(r.handles.solution.K)
+    Ka, Kb = K[:, :7], K[:, 7:]
+    assert np.max(np.abs(Ka - np.diag(np.diag(Ka)))) < 1e-10   # diagonal per joint
+    assert np.max(np.abs(Kb - np.diag(np.diag(Kb)))) < 1e-10
+    kp = np.diag(Ka) + np.diag(Kb) * cfg.alpha
+    kd = np.diag(Kb)
+    diagram, plant, log, x0 = diagrams.build_idc_reference(cfg, kp, kd)
+    np.testing.assert_array_equal(x0, r.handles.x0)
+    sim = diagrams.make_simulator(diagram, cfg, x0, plant)
+    sim.AdvanceTo(cfg.duration)
+    data = log.FindLog(sim.get_context())
+    np.testing.assert_allclose(data.sample_times(), r.t)
+    assert np.max(np.abs(data.data().T[:, :7] - r.q)) <= 1e-6
+
+
+def test_finite_horizon_mode_matches_its_values():
+    cfg = ScenarioConfig(preset="default", horizon="finite", duration=12.0)
+    r = diagrams.simulate(cfg)
+    dre = r.handles.solution
+    assert isinstance(dre, an.NashDRESolution)
+    e0 = r.handles.e0
+    for i, P0 in enumerate(dre.P(0.0)):
+        assert r.J[-1, i] == pytest.approx(0.5 * e0 @ P0 @ e0, rel=1e-4)
+    # The error follows e' = (A - sum_i B_i K_i(t)) e, integrated independently.
+    from scipy.integrate import solve_ivp
+    g = r.handles.game
+    sol = solve_ivp(lambda t, e: g.closed_loop(dre.K(t)) @ e, (0, cfg.duration), e0,
+                    t_eval=r.t, rtol=1e-11, atol=1e-13)
+    assert np.max(np.abs(r.e - sol.y.T)) <= 1e-6
+    # Gains vanish at the horizon's end, unlike the infinite-horizon ones.
+    assert np.max(np.abs(dre.K(cfg.duration)[0])) == 0.0
+
+
+def test_three_players_run_exactly():
+    cfg = ScenarioConfig(preset="default", n_players=3, duration=20.0)
+    r = diagrams.simulate(cfg)
+    h = r.handles
+    assert len(r.u) == 3 and r.J.shape[1] == 3
+    pred = linear_prediction(h.solution.A_cl, h.e0, r.t)
+    assert np.max(np.abs(r.e - pred)) <= 1e-6
+    for i, P in enumerate(h.solution.P):
+        assert r.J[-1, i] == pytest.approx(0.5 * h.e0 @ P @ h.e0, rel=1e-4)
+
+
+@pytest.mark.parametrize("field, value, match", [
+    ("preset", "bogus", "preset: 'bogus' is invalid"),
+    ("alpha", -1.0, "alpha: -1.0 is invalid; alpha must be a positive"),
+    ("seed", 1.5, "seed: 1.5 is invalid"),
+    ("duration", 0.0, "duration: 0.0 is invalid"),
+    ("duration", -3.0, "duration: -3.0 is invalid"),
+    ("horizon", "forever", "horizon: 'forever' is invalid"),
+    ("n_players", 3, "n_players: 3 is invalid; 3 players exist only for preset 'default'"),
+])
+def test_bad_config_fails_before_simulating(field, value, match):
+    cfg = ScenarioConfig(**{field: value})
+    with pytest.raises(diagrams.ConfigError, match=match):
+        diagrams.simulate(cfg)
+
+
+def test_trajectory_outside_joint_limits_is_refused():
+    q = models.HOME_Q.copy()
+    far = q.copy()
+    far[1] = -2.5                                   # S1's lower limit is -2.147
+    traj = SmoothJointTrajectory([0.0, 10.0], np.array([q, far]).T)
+    with pytest.raises(diagrams.ConfigError, match=r"trajectory: joint S1 reaches -2.1"):
+        diagrams.build_pick_and_place(ScenarioConfig(), trajectory=traj)
+
+
+def test_metrics_schema(paper_run, tmp_path):
+    m = paper_run.metrics
+    for key in ("tracking_error_max_rad", "tracking_error_rms_rad", "final_error_rad",
+                "peak_torque_nm", "effort_limit_nm", "control_energy_torque_n2m2s",
+                "cost_final", "cost_predicted_optimum", "closed_loop_spectral_abscissa",
+                "wall_time_s", "real_time_factor", "time_saturated_s"):
+        assert key in m
+    assert set(m["peak_torque_nm"]) == set(models.SHORT_NAMES)
+    assert m["closed_loop_spectral_abscissa"] < 0
+    assert m["time_saturated_s"] == 0.0
+    paths = diagrams.write_outputs(paper_run, tmp_path)
+    data = np.load(paths[1])
+    assert data["q"].shape == paper_run.q.shape and "u2" in data.files
+
+
+def test_saturation_reports_time_saturated():
+    # A model three times too heavy asks for more torque than the limits allow.
+    cfg = ScenarioConfig(preset="default", saturate=True, duration=6.0,
+                         controller=diagrams.ModelConfig(mass_scale=3.0),
+                         plant=diagrams.ModelConfig(mass_scale=3.0))
+    r = diagrams.simulate(cfg)
+    lim = np.array(list(r.metrics["effort_limit_nm"].values()))
+    assert np.all(np.abs(r.tau) <= lim + 1e-9)
+    assert r.metrics["time_saturated_s"] > 0.0

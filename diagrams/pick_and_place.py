@@ -102,12 +102,14 @@ def _add_plant(builder, config):
 
 
 def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=None,
-                         meshcat=None, log=True):
+                         meshcat=None, log=True, with_cost=True):
     """Build the Nash-controlled pick-and-place closed loop.
 
     trajectory: a SmoothJointTrajectory to track instead of the planned task (it is
     checked against the joint limits). game_solution: (game, solution) to reuse.
-    meshcat: a pydrake Meshcat to visualise on (see diagrams.replay).
+    meshcat: a pydrake Meshcat to visualise on (see diagrams.replay). with_cost=False
+    leaves out the GameCost integrators (for linearising about an equilibrium where
+    the error is not zero).
     """
     config.validate()
     plan = None
@@ -128,7 +130,7 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
     error = builder.AddNamedSystem("tracking_error", TrackingError(alpha))
     law = builder.AddNamedSystem("torque_law", NashTorqueLaw(
         controller_plant, game.N, lim["effort"] if config.saturate else None))
-    cost = builder.AddNamedSystem("game_cost", GameCost(game.Q, game.R))
+    cost = builder.AddNamedSystem("game_cost", GameCost(game.Q, game.R)) if with_cost else None
     players = []
     for i in range(game.N):
         gain = solution.K[i] if isinstance(solution, an.NashSolution) else \
@@ -141,11 +143,13 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
     builder.Connect(desired.q_desired, error.q_desired)
     builder.Connect(desired.v_desired, error.v_desired)
     builder.Connect(desired.vdot_desired, law.vdot_desired)
-    builder.Connect(error.e, cost.e)
+    if cost is not None:
+        builder.Connect(error.e, cost.e)
     for i, player in enumerate(players):
         builder.Connect(error.e, player.e)
         builder.Connect(player.u, law.u[i])
-        builder.Connect(player.u, cost.u[i])
+        if cost is not None:
+            builder.Connect(player.u, cost.u[i])
     builder.Connect(law.tau, plant.get_actuation_input_port(arm))
 
     loggers = {}
@@ -156,9 +160,10 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
             q_des=LogVectorOutput(desired.q_desired, builder, period),
             e=LogVectorOutput(error.e, builder, period),
             tau=LogVectorOutput(law.tau, builder, period),
-            J=LogVectorOutput(cost.J, builder, period),
             saturated=LogVectorOutput(law.saturated, builder, period),
         )
+        if cost is not None:
+            loggers["J"] = LogVectorOutput(cost.J, builder, period)
         for i, player in enumerate(players):
             loggers[f"u{i}"] = LogVectorOutput(player.u, builder, period)
         for name, lg in loggers.items():

@@ -1,0 +1,116 @@
+"""Stability of the closed-loop diagram with Drake's Linearize, Taylor and Lyapunov tools."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+import models
+from analysis import stability as st
+from diagrams import ModelConfig, ScenarioConfig
+from diagrams import stability as ds
+from diagrams.pick_and_place import solve_game
+
+
+_REPORTS = {}
+
+
+def _report(preset):
+    if preset not in _REPORTS:
+        _REPORTS[preset] = ds.stability_report(ScenarioConfig(preset=preset),
+                                               margins=preset == "paper")
+    return _REPORTS[preset]
+
+
+@pytest.fixture(scope="module", params=["paper", "default"])
+def report(request):
+    return request.param, _report(request.param)
+
+
+def test_linearised_equilibrium_has_the_analytic_eigenvalues(report):
+    preset, r = report
+    eq = r["equilibrium"]
+    assert eq["eigenvalue_distance"] <= 1e-6
+    assert eq["matrix_difference"] <= 1e-6
+    assert eq["stable"] and eq["spectral_abscissa"] < 0
+    drake = np.array([complex(*z) for z in eq["eigenvalues_drake"]])
+    assert drake.size == 14 and np.all(drake.real < 0)
+    # The analytic list is the game's A_cl, computed here independently of the report.
+    game, sol = solve_game(ScenarioConfig(preset=preset))
+    A_cl = game.A - sum(B @ K for B, K in zip(game.B, sol.K))
+    ref = np.sort_complex(np.linalg.eigvals(A_cl))
+    np.testing.assert_allclose(np.sort_complex(drake), ref, atol=1e-6)
+
+
+def test_taylor_along_the_trajectory_is_A_cl(report):
+    _, r = report
+    rows = r["trajectory_taylor"]
+    assert len(rows) >= 5 and len({round(x["t"], 2) for x in rows}) == len(rows)
+    for row in rows:
+        assert row["matrix_difference"] <= 1e-6, row
+
+
+def test_lyapunov_certificate_and_decrease(report):
+    preset, r = report
+    ly = r["lyapunov"]
+    assert ly["X_positive_definite"] and ly["X_min_eigenvalue"] > 0
+    assert ly["V_decreasing"] and ly["samples_checked"] > 500
+    for p in ly["players"]:
+        if p["theory_says_decreasing"]:
+            assert p["decreasing"], p
+
+
+def test_drake_lyapunov_solution_against_scipy():
+    game, sol = solve_game(ScenarioConfig(preset="paper"))
+    X, xmin = st.lyapunov_certificate(sol.A_cl)
+    ref = sla.solve_continuous_lyapunov(sol.A_cl.T, -np.eye(14))
+    np.testing.assert_allclose(X, ref, rtol=1e-9, atol=1e-12)
+    assert xmin == pytest.approx(np.linalg.eigvalsh(ref)[0], rel=1e-9)
+
+
+def test_margins_are_bracketed_and_consistent():
+    m = _report("paper")["margins"]
+    game_solution = solve_game(ScenarioConfig(preset="paper"))
+    exact = ScenarioConfig(preset="paper")
+    for key, value in (("mass_scale", m["mass_scale_max"]), ("payload_kg", m["payload_kg_max"])):
+        cfg = dataclasses.replace(exact, plant=ModelConfig(**{key: value}))
+        assert ds.linearized_loop(cfg, game_solution)[1].stable
+    assert m["mass_scale_bracketed"] and m["payload_bracketed"]
+    above = dataclasses.replace(exact, plant=ModelConfig(mass_scale=m["mass_scale_max"] * 1.02))
+    assert not ds._stable(above, game_solution)
+    assert 1.0 < m["mass_scale_max"] and m["mass_scale_min"] < 1.0
+    assert m["payload_kg_max"] > 0
+
+
+def test_linearize_with_model_error_against_finite_differences():
+    """A second method for the mismatched loop: central differences of the diagram's
+    own derivatives at the equilibrium Drake's Linearize was taken about."""
+    cfg = ScenarioConfig(preset="paper", plant=ModelConfig(payload_kg=0.3))
+    gs = solve_game(cfg)
+    diagram, ctx, h, x = ds.equilibrium_loop(cfg, gs)
+    idx = st.state_indices(diagram, ctx, h.plant)
+    A_e, A_x = st.linearize_error_dynamics(diagram, ctx, idx, cfg.alpha * np.eye(7))
+    pc = h.plant.GetMyMutableContextFromRoot(ctx)
+    J = np.empty((14, 14))
+    eps = 1e-6
+    for k in range(14):
+        d = np.zeros(14)
+        d[k] = eps
+        h.plant.SetPositionsAndVelocities(pc, x + d)
+        fp = diagram.EvalTimeDerivatives(ctx).CopyToVector()[idx]
+        h.plant.SetPositionsAndVelocities(pc, x - d)
+        fm = diagram.EvalTimeDerivatives(ctx).CopyToVector()[idx]
+        J[:, k] = (fp - fm) / (2 * eps)
+    np.testing.assert_allclose(A_x, J, atol=1e-5 * np.max(np.abs(J)))
+    assert np.max(np.abs(x[:7] - models.HOME_Q)) > 1e-4     # it did move the equilibrium
+
+
+def test_unstable_configuration_gets_a_verdict_not_a_crash():
+    cfg = ScenarioConfig(preset="paper", plant=ModelConfig(mass_scale=2.0))
+    r = ds.stability_report(cfg, margins=False, instants=(1.0, 5.0))
+    v = r["configured_model_error"]
+    assert v["stable"] is False
+    assert v["verdict"].startswith("UNSTABLE")
+    assert v["offending"] and all(z[0] >= 0 for z in v["offending"])
+    assert "UNSTABLE" in ds.format_report(r)

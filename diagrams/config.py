@@ -92,15 +92,44 @@ class ScenarioConfig:
         return dataclasses.asdict(self)
 
 
+def _culprit(filename, base):
+    """The top-level key of a YAML file whose value fails to load, with the reason."""
+    from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
+
+    data = yaml_load(filename=str(filename))
+    if not isinstance(data, dict):
+        return None, "the file must be a mapping of field names to values"
+    for key, value in data.items():
+        try:
+            yaml_load_typed(schema=ScenarioConfig, data=yaml_dump({key: value}),
+                            defaults=base)
+        except (RuntimeError, ValueError, TypeError) as exc:
+            return key, str(exc).splitlines()[0]
+    return None, None
+
+
 def load_config(filename, base=None):
-    """A ScenarioConfig from YAML (Drake's yaml_load_typed); unknown keys are errors."""
+    """A ScenarioConfig from YAML (Drake's yaml_load_typed); unknown keys are errors.
+
+    Fields absent from the file keep the values of `base` (default: ScenarioConfig()).
+    """
     from pydrake.common.yaml import yaml_load_typed
 
+    base = base or ScenarioConfig()
     try:
-        cfg = yaml_load_typed(schema=ScenarioConfig, filename=str(filename),
-                              defaults=base or ScenarioConfig())
+        cfg = yaml_load_typed(schema=ScenarioConfig, filename=str(filename), defaults=base)
     except FileNotFoundError:
         raise ConfigError(f"config: file not found: {filename}") from None
-    except RuntimeError as exc:
-        raise ConfigError(f"config {filename}: {str(exc).splitlines()[0]}") from None
+    except (RuntimeError, ValueError, TypeError) as exc:
+        try:
+            key, why = _culprit(filename, base)
+        except Exception:          # the YAML itself does not parse
+            key, why = None, None
+        what = f"field {key!r}: {why}" if key else str(exc).splitlines()[0]
+        raise ConfigError(f"config {filename}: {what}") from None
     return cfg.validate()
+
+
+def dump_config(config):
+    from pydrake.common.yaml import yaml_dump_typed
+    return yaml_dump_typed(config)

@@ -168,9 +168,10 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
             loggers[f"u{i}"] = LogVectorOutput(player.u, builder, period)
         for name, lg in loggers.items():
             lg.set_name(f"log_{name}")
+    extra = {}
     if meshcat is not None:
         from .replay import add_visualization
-        add_visualization(builder, plant, scene_graph, meshcat, desired, config)
+        extra = add_visualization(builder, plant, scene_graph, meshcat, desired, config)
     diagram = builder.Build()
     diagram.set_name("nash_pick_and_place")
     x0 = initial_state(config, trajectory)
@@ -180,7 +181,8 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
                             controller_plant=controller_plant, desired=desired,
                             tracking_error=error, players=players, torque_law=law, cost=cost,
                             loggers=loggers, game=game, solution=solution,
-                            trajectory=trajectory, plan=plan, config=config, x0=x0, e0=e0)
+                            trajectory=trajectory, plan=plan, config=config, x0=x0, e0=e0,
+                            extra=extra)
 
 
 def build_idc_reference(config: ScenarioConfig, kp, kd, trajectory=None):

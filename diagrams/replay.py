@@ -1,0 +1,80 @@
+"""Headless Meshcat recording of a run, saved as a self-contained replay.html.
+
+The recording shows the simulated arm and the scene, a translucent "ghost" arm posed
+at q_des (a second, visual-only plant driven by the desired trajectory), and the
+block, which rests on the table, travels with the gripper between grasp and release,
+and stays on the place marker after release.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import (Box, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
+                              SceneGraph)
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+
+import models
+from models import generate as scene
+
+REPLAY_FPS = 20.0
+GHOST_OPACITY = 0.3
+BLOCK_PATH = "/carried_block"
+
+
+def start_meshcat():
+    """A Meshcat server on localhost (Drake picks a free port from 7000)."""
+    return Meshcat()
+
+
+def add_visualization(builder, plant, scene_graph, meshcat, desired, config):
+    """Visualisers for the arm and scene, and for the ghost arm at q_des."""
+    period = 1.0 / REPLAY_FPS
+    robot = MeshcatVisualizer.AddToBuilder(
+        builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=period,
+                                                               prefix="robot"))
+    ghost_sg = builder.AddNamedSystem("ghost_scene_graph", SceneGraph())
+    ghost_plant = MultibodyPlant(0.0)
+    ghost_plant.RegisterAsSourceForSceneGraph(ghost_sg)
+    models.add_baxter_arm(ghost_plant)
+    ghost_plant.Finalize()
+    to_pose = builder.AddNamedSystem("ghost_pose", MultibodyPositionToGeometryPose(ghost_plant))
+    builder.Connect(desired.q_desired, to_pose.get_input_port())
+    builder.Connect(to_pose.get_output_port(),
+                    ghost_sg.get_source_pose_port(ghost_plant.get_source_id()))
+    ghost = MeshcatVisualizer.AddToBuilder(
+        builder, ghost_sg, meshcat, MeshcatVisualizerParams(publish_period=period,
+                                                            prefix="ghost"))
+    return dict(meshcat=meshcat, robot_visualizer=robot, ghost_visualizer=ghost,
+                ghost_plant=ghost_plant)
+
+
+def start_recording(handles):
+    meshcat = handles.extra["meshcat"]
+    meshcat.StartRecording(frames_per_second=REPLAY_FPS,
+                           set_visualizations_while_recording=False)
+
+
+def finish_replay(handles, result, path):
+    """Record the block's motion, stop recording and write the static HTML to `path`."""
+    meshcat = handles.extra["meshcat"]
+    plan = handles.plan
+    meshcat.SetObject(BLOCK_PATH, Box(*(3 * [scene.BLOCK_SIZE])), Rgba(0.95, 0.75, 0.1, 1.0))
+    meshcat.SetProperty("/drake/robot/pick_and_place_scene/block", "visible", False)
+    if plan is not None:
+        from .task import block_pose
+        plant = handles.plant
+        ctx = plant.CreateDefaultContext()
+        for t in np.arange(0.0, result.t[-1] + 1e-9, 1.0 / REPLAY_FPS):
+            k = int(np.argmin(np.abs(result.t - t)))
+            X = block_pose(plan, plant, ctx, t, result.q[k])
+            meshcat.SetTransform(BLOCK_PATH, X, time_in_recording=float(t))
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    meshcat.SetProperty("/drake/ghost", "modulated_opacity", GHOST_OPACITY)
+    meshcat.SetProperty("/Axes", "visible", False)
+    meshcat.SetCameraPose(np.array([1.9, -0.6, 0.7]), np.array([0.55, 0.35, -0.05]))
+    html = meshcat.StaticHtml()
+    with open(path, "w") as f:
+        f.write(html)
+    return path

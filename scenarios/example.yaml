@@ -1,0 +1,21 @@
+# A scenario for `baxter-nash run --config scenarios/example.yaml`.
+# Every field is optional; absent ones keep their defaults (see README).
+preset: default          # paper | default
+alpha: 1.0
+n_players: 2             # 2, or 3 with preset default
+horizon: infinite        # infinite | finite
+seed: 7
+initial_error: 0.05      # rad, q(0) = q_des(0) + initial_error * U(0,1)^7
+duration: 24.0           # s
+trajectory_duration: 20.0
+integrator: runge_kutta5
+accuracy: 1.0e-10
+max_step: 0.05
+log_period: 0.01
+saturate: false
+plant:                   # the simulated arm
+  mass_scale: 1.0
+  payload_kg: 0.0
+controller:              # the controller's model of it
+  mass_scale: 1.0
+  payload_kg: 0.0

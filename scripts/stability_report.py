@@ -1,0 +1,8 @@
+"""Stability report of a scenario: baxter-nash stability, as a script."""
+
+import sys
+
+from scripts.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main(["stability", *sys.argv[1:]]))

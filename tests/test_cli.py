@@ -1,0 +1,141 @@
+"""The command line: outputs, figures, and every error path (one line, exit status 2)."""
+
+import json
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from scripts import cli
+
+
+def run_cli(capsys, *argv):
+    code = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cli") / "run"
+    assert cli.main(["run", "--preset", "default", "--duration", "6", "--no-replay",
+                     "--out", str(out)]) == 0
+    return out
+
+
+def test_run_writes_every_output(quick_run):
+    names = {p.name for p in quick_run.iterdir()}
+    assert {"metrics.json", "timeseries.npz", "config.yaml", "figures"} <= names
+    m = json.loads((quick_run / "metrics.json").read_text())
+    assert m["schema"] == "baxter-nash/metrics/1" and m["config"]["preset"] == "default"
+    assert m["config"]["duration"] == 6.0
+    assert not [p for p in quick_run.parent.iterdir() if ".partial-" in p.name]
+
+
+@pytest.mark.parametrize("name", ["joints", "errors", "torques", "costs", "eigenvalues"])
+def test_figures_exist_and_are_not_blank(quick_run, name):
+    img = mpimg.imread(quick_run / "figures" / f"{name}.png")[..., :3]
+    assert img.shape[0] > 300 and img.shape[1] > 400
+    ink = np.mean(np.any(img < 0.9, axis=-1))      # share of non-white pixels
+    assert 0.01 < ink < 0.9, ink
+    coloured = np.mean((np.max(img, axis=-1) - np.min(img, axis=-1)) > 0.3)
+    assert coloured > 0.001, "no coloured curve drawn"
+
+
+def test_solve_prints_gains_and_certificate(capsys):
+    code, out, _ = run_cli(capsys, "solve", "--preset", "paper")
+    assert code == 0
+    assert "K_1 = R_11^-1 B_1' P_1" in out and "best_response_gap" in out
+    assert "ok: True" in out and "-2.3788" in out
+
+
+def test_solve_game_file(capsys, tmp_path):
+    f = tmp_path / "game.yaml"
+    f.write_text("A: [[0.5]]\nB: [[[1.0]], [[1.0]]]\nQ: [[[1.0]], [[2.0]]]\n"
+                 "R: [[[[1.0]], [[0.1]]], [[[0.2]], [[2.0]]]]\n")
+    code, out, _ = run_cli(capsys, "solve", "--game", str(f), "--equilibria")
+    assert code == 0 and "n = 1, N = 2" in out and "Stabilising equilibria found" in out
+
+
+def test_stability_subcommand_writes_json(capsys, tmp_path):
+    path = tmp_path / "stability.json"
+    code, out, _ = run_cli(capsys, "stability", "--preset", "default", "--no-margins",
+                           "--out", str(path))
+    assert code == 0 and "stable (spectral abscissa" in out
+    r = json.loads(path.read_text())
+    assert r["equilibrium"]["eigenvalue_distance"] < 1e-6
+
+
+def one_line_error(code, err, *needles):
+    assert code == 2
+    lines = [l for l in err.strip().splitlines() if l.strip()]
+    assert len(lines) == 1, err
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+def test_unknown_preset(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["run", "--preset", "bogus"])
+    _, err = capsys.readouterr()
+    one_line_error(exc.value.code, err, "--preset", "bogus")
+
+
+@pytest.mark.parametrize("text, needles", [
+    ("presett: paper\n", ["presett", "unknown"]),
+    ("duration: abc\n", ["'duration'"]),
+    ("seed: 1.5\n", ["'seed'"]),
+    ("preset: bogus\n", ["preset: 'bogus' is invalid"]),
+    ("duration: -2.0\n", ["duration: -2.0 is invalid"]),
+    ("plant:\n  mass_scale: -1.0\n", ["plant.mass_scale"]),
+])
+def test_bad_config_file(capsys, tmp_path, text, needles):
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    out = tmp_path / "never"
+    code, _, err = run_cli(capsys, "run", "--config", str(f), "--out", str(out))
+    one_line_error(code, err, *needles)
+    assert not out.exists()
+
+
+def test_missing_config_file(capsys, tmp_path):
+    code, _, err = run_cli(capsys, "run", "--config", str(tmp_path / "nope.yaml"))
+    one_line_error(code, err, "not found", "nope.yaml")
+
+
+def test_unwritable_output_directory(capsys, tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    code, _, err = run_cli(capsys, "run", "--no-replay", "--out", str(blocker / "sub" / "run"))
+    one_line_error(code, err, "--out", "cannot create")
+
+
+def test_non_empty_output_directory_needs_overwrite(capsys, tmp_path):
+    (tmp_path / "keep.txt").write_text("mine")
+    code, _, err = run_cli(capsys, "run", "--no-replay", "--out", str(tmp_path))
+    one_line_error(code, err, "not empty", "--overwrite")
+    assert (tmp_path / "keep.txt").read_text() == "mine"
+
+
+def test_replay_failure_leaves_nothing_half_written(capsys, tmp_path, monkeypatch):
+    from diagrams import replay
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(replay, "finish_replay", broken)
+    out = tmp_path / "run"
+    code, _, err = run_cli(capsys, "run", "--duration", "1", "--out", str(out))
+    one_line_error(code, err, "replay", "No space left")
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_game_file(capsys, tmp_path):
+    f = tmp_path / "g.yaml"
+    f.write_text("A: [[0.5]]\nB: [[[1.0]]]\nQ: [[[-1.0]]]\nR: [[[[1.0]]]]\n")
+    code, _, err = run_cli(capsys, "solve", "--game", str(f))
+    one_line_error(code, err, "Q[0]: not positive semi-definite")
+    f.write_text("A: [[0.5]]\n")
+    code, _, err = run_cli(capsys, "solve", "--game", str(f))
+    one_line_error(code, err, "missing B, Q, R")

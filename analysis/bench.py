@@ -54,9 +54,23 @@ def lqr_reference(game):
     return lambda: LinearQuadraticRegulator(game.A, Ball, game.Q[0], Rt)
 
 
+def interleaved_medians(fns, repeats=30, warmup=2):
+    """Median time of each callable, calls interleaved so machine noise hits all alike."""
+    for fn in fns:
+        for _ in range(warmup):
+            fn()
+    ts = [[] for _ in fns]
+    for _ in range(repeats):
+        for k, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            ts[k].append(time.perf_counter() - t0)
+    return [float(np.median(t)) for t in ts]
+
+
 def bench_row(game, repeats=30, method="auto"):
     sol = solve_nash_care(game, method=method)
-    t_nash = median_time(lambda: solve_nash_care(game, method=method), repeats)
-    t_lqr = median_time(lqr_reference(game), repeats)
+    t_nash, t_lqr = interleaved_medians(
+        [lambda: solve_nash_care(game, method=method), lqr_reference(game)], repeats)
     return dict(n=game.n, N=game.N, method=method, nash_ms=1e3 * t_nash, lqr_ms=1e3 * t_lqr,
                 ratio=t_nash / t_lqr, residual=sol.residual, iterations=sol.iterations)

@@ -70,21 +70,29 @@ _BASIS_CACHE = {}
 
 
 def _sym_basis(n):
-    """Index tables for X -> M'X + XM on symmetric X in upper-triangle coordinates.
+    """The map M -> matrix of X -> M'X + XM on symmetric X, in upper-triangle coordinates.
 
     With basis E_ab + E_ba (a < b) or E_aa, and output entry (c, d), c <= d:
     (M'E + EM)_cd = M_ac [b=d] + M_bc [a=d] + M_bd [c=a] + M_ad [c=b]  (halved for a = b).
+    The map is linear in M: a sparse (m*m, n*n) matrix S with vec(J) = S vec(M).
     """
     if n not in _BASIS_CACHE:
+        import scipy.sparse as sp
         iu = np.triu_indices(n)
+        m = len(iu[0])
         c, d = iu[0][:, None], iu[1][:, None]
         a, b = iu[0][None, :], iu[1][None, :]
         half = np.where(a == b, 0.5, 1.0)
-        idx = [(a * n + c), (b * n + c), (b * n + d), (a * n + d)]
-        w = [(b == d) * half, (a == d) * half, (c == a) * half, (c == b) * half]
-        nz = [np.nonzero(wk) for wk in w]
-        tables = [(r, q, idx_k[r, q], wk[r, q]) for (r, q), idx_k, wk in zip(nz, idx, w)]
-        _BASIS_CACHE[n] = (iu, tables)
+        rows, cols, vals = [], [], []
+        for idx, w in (((a * n + c), (b == d) * half), ((b * n + c), (a == d) * half),
+                       ((b * n + d), (c == a) * half), ((a * n + d), (c == b) * half)):
+            r, q = np.nonzero(w)
+            rows.append(r * m + q)
+            cols.append(idx[r, q])
+            vals.append(w[r, q])
+        S = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(m * m, n * n))
+        _BASIS_CACHE[n] = (iu, S)
     return _BASIS_CACHE[n]
 
 
@@ -96,17 +104,15 @@ def _newton_jacobian(game, P, Acl, basis):
     (the k = i terms of the A_cl perturbation cancel): every block of the Jacobian is a
     Lyapunov operator X -> M'X + XM.
     """
-    iu, tables = basis
+    iu, S = basis
     N, n, m = game.N, game.n, len(basis[0][0])
-    Ms = np.empty((N, N, n * n))
+    Ms = np.empty((n * n, N * N))
     for i in range(N):
         for k in range(N):
             M = Acl if i == k else game.Sij[i][k] @ P[k] - game.S[k] @ P[i]
-            Ms[i, k] = M.ravel()
-    J = np.zeros((N, N, m, m))
-    for r, q, idx, w in tables:
-        J[:, :, r, q] += Ms[:, :, idx] * w
-    J = J.transpose(0, 2, 1, 3).reshape(N * m, N * m)
+            Ms[:, i * N + k] = M.ravel()
+    blocks = (S @ Ms).T.reshape(N, N, m, m)
+    J = blocks.transpose(0, 2, 1, 3).reshape(N * m, N * m)
     return sla.lu_factor(J, check_finite=False)
 
 
@@ -127,7 +133,7 @@ def _newton_step_krylov(game, P, F, Acl, tol):
     N, n = game.N, game.n
     Ms = [[None if i == k else game.Sij[i][k] @ P[k] - game.S[k] @ P[i]
            for k in range(N)] for i in range(N)]
-    T, Z = sla.schur(Acl, output="complex")
+    lyap_inv = _lyapunov_solver(Acl)[0]
 
     def unpack(x):
         return [x[i * n * n:(i + 1) * n * n].reshape(n, n) for i in range(N)]
@@ -143,12 +149,6 @@ def _newton_step_krylov(game, P, F, Acl, tol):
             out.append(Y.ravel())
         return np.concatenate(out)
 
-    def lyap_inv(Y):
-        # Solve Acl' X + X Acl = Y via the Schur form of Acl (Bartels-Stewart).
-        Yt = Z.conj().T @ Y @ Z
-        X = sla.solve_sylvester(T.conj().T, T, Yt)
-        return (Z @ X @ Z.conj().T).real
-
     def prec(x):
         return np.concatenate([lyap_inv(Y).ravel() for Y in unpack(x)])
 
@@ -162,7 +162,7 @@ def _newton_step_krylov(game, P, F, Acl, tol):
     return [0.5 * (D + D.T) for D in unpack(d)]
 
 
-_DENSE_LIMIT = 1600
+_DENSE_LIMIT = 250     # unknowns N n(n+1)/2 up to which the Newton system is dense
 _CHORD_BELOW = 3e-2   # relative residual below which the Jacobian is reused
 
 
@@ -219,23 +219,32 @@ def _newton(game, P0, tol, max_iter, label):
 
 # --------------------------------------------------------------------- Lyapunov iterations
 
-def _policy_evaluation(game, K):
-    """Each player's cost matrix X_i under the gains K (Lyapunov equations), or None.
+def _lyapunov_solver(Acl):
+    """(solve, stable): solve(Y) returns X with A_cl' X + X A_cl = Y.
 
-    All N equations share A_cl, so one real Schur form serves them all (Bartels-Stewart
-    with LAPACK's trsyl on the quasi-triangular factor).
+    One real Schur form A_cl = U T U' serves every right side (Bartels-Stewart with
+    LAPACK's trsyl on the quasi-triangular T); `stable` says whether A_cl is Hurwitz
+    (the diagonal of the standardised real Schur form holds the real parts).
     """
-    Acl = game.closed_loop(K)
-    T, U = sla.schur(Acl, output="real")
-    if np.max(np.linalg.eigvals(T).real) >= 0:
+    T, U = sla.schur(Acl, output="real", check_finite=False)
+
+    def solve(Y):
+        Xt, scale, info = _trsyl(T, T, U.T @ Y @ U, trana="T")
+        if info < 0:
+            raise np.linalg.LinAlgError(f"trsyl failed (info={info})")
+        return U @ (Xt / scale) @ U.T
+    return solve, bool(np.max(np.diag(T)) < 0)
+
+
+def _policy_evaluation(game, K):
+    """Each player's cost matrix X_i under the gains K (Lyapunov equations), or None."""
+    solve, stable = _lyapunov_solver(game.closed_loop(K))
+    if not stable:
         return None
     X = []
     for i in range(game.N):
         W = game.Q[i] + sum(K[j].T @ game.R[i][j] @ K[j] for j in range(game.N))
-        Xt, scale, info = _trsyl(T, T, -(U.T @ W @ U), trana="T")
-        if info < 0:
-            raise np.linalg.LinAlgError(f"trsyl failed (info={info})")
-        Xi = U @ (Xt / scale) @ U.T
+        Xi = solve(-W)
         X.append(0.5 * (Xi + Xi.T))
     return X
 
@@ -280,11 +289,13 @@ def team_start(game, lyapunov_steps=3):
         K.append(Kt[col:col + B.shape[1], :])
         col += B.shape[1]
     X = _policy_evaluation(game, K)
+    res = game.relative_residual(X) if X is not None else None
     for _ in range(lyapunov_steps if X is not None else 0):
         Xn = _policy_evaluation(game, game.gains(X))
-        if Xn is None or not game.relative_residual(Xn) < game.relative_residual(X):
+        rn = game.relative_residual(Xn) if Xn is not None else np.inf
+        if not rn < res:
             break
-        X = Xn
+        X, res = Xn, rn
     return X
 
 
@@ -456,7 +467,7 @@ def solve_nash_care(game: LQGame, method="auto", initial=None, tol=1e-12, max_it
             sol = dre_then_newton("dre")
         if sol is None:
             from .equilibria import find_equilibria
-            found = find_equilibria(game, tol=tol, _solve=False)
+            found = find_equilibria(game, tol=tol, try_dre=False)
             if found:
                 sol = found[0]
                 sol.method = "search"

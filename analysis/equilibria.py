@@ -66,13 +66,14 @@ def _scalar_two_player_candidates(game):
     return cands
 
 
-def find_equilibria(game: LQGame, n_starts=32, seed=0, tol=1e-12, _solve=True):
+def find_equilibria(game: LQGame, n_starts=32, seed=0, tol=1e-12, try_dre=True):
     """Every distinct stabilising feedback Nash equilibrium found, as NashSolutions.
 
     Scalar two-player games: exact (all real roots of the resultant quartic, each
     polished by Newton and kept when stabilising). Otherwise a search: Newton's method
     from the team start, from the DRE limit (the paper's equilibrium), and from
-    `n_starts` random symmetric starts scaled to the team start. The list is sorted by
+    `n_starts` random symmetric starts scaled to the team start (try_dre=False skips
+    the DRE start). The list is sorted by
     spectral abscissa (most stable first). Continue from one with
     `solve_nash_care(game, initial=solution)`.
     """
@@ -94,7 +95,7 @@ def find_equilibria(game: LQGame, n_starts=32, seed=0, tol=1e-12, _solve=True):
     X = cr.team_start(game)
     if X is not None:
         add(_polish(game, X, tol, "team start"), "newton from team start")
-    if _solve:
+    if try_dre:
         try:
             P, _ = cr._dre_steady(game, "dre")
             add(_polish(game, P, tol, "dre"), "dre limit")

@@ -224,7 +224,8 @@ def build_parser():
         p.add_argument("--config", help="scenario YAML file (see scenarios/example.yaml)")
         p.add_argument("--duration", type=float, help="simulated time in s")
         p.add_argument("--seed", type=int, help="seed of the initial error")
-        p.add_argument("--players", dest="n_players", type=int, help="2, or 3 (default preset)")
+        p.add_argument("--players", dest="n_players", type=int, metavar="N",
+                       help="2, or 3 (default preset)")
         p.add_argument("--horizon", choices=["infinite", "finite"],
                        help="constant gains (CARE) or K_i(t) from the DREs")
 
@@ -243,7 +244,7 @@ def build_parser():
 
     p = sub.add_parser("solve", help="print the Nash gains and certificate of a game")
     p.add_argument("--preset", choices=["paper", "default"])
-    p.add_argument("--players", dest="n_players", type=int)
+    p.add_argument("--players", dest="n_players", type=int, metavar="N")
     p.add_argument("--game", help="game file (YAML: A, B, Q, R, allow_indefinite)")
     p.add_argument("--method", default="auto", choices=["auto", "newton", "lyapunov", "dre"])
     p.add_argument("--equilibria", action="store_true", help="also list every equilibrium found")

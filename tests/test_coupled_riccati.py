@@ -258,3 +258,16 @@ def test_solver_errors_are_explicit():
         an.solve_nash_care(g, method="lyapunov", max_iter=2)
     with pytest.raises(ValueError, match="horizon"):
         an.solve_nash_dre(g, -1.0)
+
+
+def test_search_finds_the_paper_equilibrium_and_continues_from_it():
+    g = presets.paper_game(quiet=True)
+    auto = an.solve_nash_care(g)
+    found = an.find_equilibria(g, n_starts=8)
+    assert found and all(s.spectral_abscissa < 0 and s.residual <= 1e-12 for s in found)
+    assert any(max(np.max(np.abs(a - b)) for a, b in zip(s.P, auto.P)) < 1e-8 for s in found)
+    for s in found:
+        assert an.certify_nash(g, s, n_trials=10).ok
+    again = an.solve_nash_care(g, initial=found[0], method="newton")
+    for a, b in zip(again.P, found[0].P):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-10)

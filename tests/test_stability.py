@@ -18,8 +18,7 @@ _REPORTS = {}
 
 def _report(preset):
     if preset not in _REPORTS:
-        _REPORTS[preset] = ds.stability_report(ScenarioConfig(preset=preset),
-                                               margins=preset == "paper")
+        _REPORTS[preset] = ds.stability_report(ScenarioConfig(preset=preset))
     return _REPORTS[preset]
 
 
@@ -69,10 +68,11 @@ def test_drake_lyapunov_solution_against_scipy():
     assert xmin == pytest.approx(np.linalg.eigvalsh(ref)[0], rel=1e-9)
 
 
-def test_margins_are_bracketed_and_consistent():
-    m = _report("paper")["margins"]
-    game_solution = solve_game(ScenarioConfig(preset="paper"))
-    exact = ScenarioConfig(preset="paper")
+def test_margins_are_bracketed_and_consistent(report):
+    preset, r = report
+    m = r["margins"]
+    game_solution = solve_game(ScenarioConfig(preset=preset))
+    exact = ScenarioConfig(preset=preset)
     for key, value in (("mass_scale", m["mass_scale_max"]), ("payload_kg", m["payload_kg_max"])):
         cfg = dataclasses.replace(exact, plant=ModelConfig(**{key: value}))
         assert ds.linearized_loop(cfg, game_solution)[1].stable

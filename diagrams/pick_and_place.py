@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
@@ -44,6 +44,22 @@ class Handles:
     x0: np.ndarray = None
     e0: np.ndarray = None
     extra: dict = field(default_factory=dict)
+
+
+class GainSchedule:
+    """K_i(t) of a finite-horizon solution, evaluated once per time for all players."""
+
+    def __init__(self, solution):
+        self.solution = solution
+        self._t, self._K = None, None
+
+    def gains(self, t):
+        if t != self._t:
+            self._t, self._K = t, self.solution.K(min(t, self.solution.horizon))
+        return self._K
+
+    def player(self, i):
+        return lambda t: self.gains(t)[i]
 
 
 def solve_game(config):
@@ -86,11 +102,8 @@ def initial_state(config, trajectory):
 
 
 def _add_plant(builder, config):
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    arm = models.add_baxter_arm(plant, mass_scale=config.plant.mass_scale,
-                                payload_kg=config.plant.payload_kg)
-    models.add_pick_and_place_scene(plant)
-    plant.Finalize()
+    plant, scene_graph, arm, _ = models.add_arm_and_scene(
+        builder, mass_scale=config.plant.mass_scale, payload_kg=config.plant.payload_kg)
     plant.set_name("baxter")
     # The closed loop is the rigid-body model (1) with no contact: the block is welded
     # and the arm's own cylinders overlap at the joints, so every collision is filtered.
@@ -131,10 +144,10 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
     law = builder.AddNamedSystem("torque_law", NashTorqueLaw(
         controller_plant, game.N, lim["effort"] if config.saturate else None))
     cost = builder.AddNamedSystem("game_cost", GameCost(game.Q, game.R)) if with_cost else None
+    schedule = None if isinstance(solution, an.NashSolution) else GainSchedule(solution)
     players = []
     for i in range(game.N):
-        gain = solution.K[i] if isinstance(solution, an.NashSolution) else \
-            (lambda t, i=i: solution.K(min(t, solution.horizon))[i])
+        gain = solution.K[i] if schedule is None else schedule.player(i)
         players.append(builder.AddNamedSystem(f"player_{i + 1}", NashPlayer(gain)))
 
     state = plant.get_state_output_port(arm)

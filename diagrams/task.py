@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.solvers import Solve
 from pydrake.systems.framework import DiagramBuilder
 
@@ -62,10 +61,7 @@ class Plan:
 
 def _scene_plant():
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    arm = models.add_baxter_arm(plant)
-    scn = models.add_pick_and_place_scene(plant)
-    plant.Finalize()
+    plant, scene_graph, arm, scn = models.add_arm_and_scene(builder)
     diagram = builder.Build()
     return diagram, plant, scene_graph, arm, scn
 

@@ -83,6 +83,20 @@ def add_baxter_arm(plant, file=None, mass_scale=1.0, payload_kg=0.0):
     return instance
 
 
+def add_arm_and_scene(builder, mass_scale=1.0, payload_kg=0.0, time_step=0.0):
+    """A finalised MultibodyPlant (with its SceneGraph) of the arm and the scene in `builder`.
+
+    Returns (plant, scene_graph, arm_instance, scene_instance).
+    """
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
+    arm = add_baxter_arm(plant, mass_scale=mass_scale, payload_kg=payload_kg)
+    scene = add_pick_and_place_scene(plant)
+    plant.Finalize()
+    return plant, scene_graph, arm, scene
+
+
 def add_payload(plant, instance, mass, radius=0.03):
     """Weld a solid sphere of `mass` kg, centred at the gripper point, to the hand."""
     from pydrake.math import RigidTransform

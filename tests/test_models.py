@@ -4,7 +4,7 @@ import tomllib
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
 
@@ -123,10 +123,7 @@ def test_inverse_dynamics_controller_builds(arm_plant):
 
 def test_scene_without_collisions_at_home():
     builder = DiagramBuilder()
-    plant, sg = AddMultibodyPlantSceneGraph(builder, 0.0)
-    arm = models.add_baxter_arm(plant)
-    scene = models.add_pick_and_place_scene(plant)
-    plant.Finalize()
+    plant, sg, arm, scene = models.add_arm_and_scene(builder)
     diagram = builder.Build()
     ctx = diagram.CreateDefaultContext()
     plant.SetPositions(plant.GetMyContextFromRoot(ctx), models.HOME_Q)

@@ -10,6 +10,7 @@ returned; every other outcome raises NashSolveError with the log of what was tri
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -96,24 +97,40 @@ def _sym_basis(n):
     return _BASIS_CACHE[n]
 
 
+_WORKSPACE = threading.local()
+
+
+def _jacobian_buffer(size):
+    """A reusable Fortran-ordered (size, size) buffer, one per thread.
+
+    Allocating a fresh matrix of a few hundred kB per factorisation costs more in page
+    faults than the LU itself on small games, so the buffer is kept between calls.
+    """
+    buf = getattr(_WORKSPACE, "jacobian", None)
+    if buf is None or buf.shape[0] != size:
+        buf = np.empty((size, size), order="F")
+        _WORKSPACE.jacobian = buf
+    return buf
+
+
 def _newton_jacobian(game, P, Acl, basis):
     """LU factors of the Newton system of the coupled AREs in vech coordinates.
 
     Differentiating the residual F_i in direction (D_1, ..., D_N) gives
     A_cl' D_i + D_i A_cl + sum_{k != i} (D_k M_ik + M_ik' D_k),  M_ik = S_ik P_k - S_k P_i
     (the k = i terms of the A_cl perturbation cancel): every block of the Jacobian is a
-    Lyapunov operator X -> M'X + XM.
+    Lyapunov operator X -> M'X + XM. The factors live in a per-thread buffer that the
+    next factorisation overwrites.
     """
     iu, S = basis
-    N, n, m = game.N, game.n, len(basis[0][0])
-    Ms = np.empty((n * n, N * N))
+    N, m = game.N, len(iu[0])
+    J = _jacobian_buffer(N * m)
+    V = J.T.reshape(N, m, N, m)          # V[k, q, i, r] = J[i m + r, k m + q]
     for i in range(N):
         for k in range(N):
             M = Acl if i == k else game.Sij[i][k] @ P[k] - game.S[k] @ P[i]
-            Ms[:, i * N + k] = M.ravel()
-    blocks = (S @ Ms).T.reshape(N, N, m, m)
-    J = blocks.transpose(0, 2, 1, 3).reshape(N * m, N * m)
-    return sla.lu_factor(J, check_finite=False)
+            V[k, :, i, :] = (S @ M.ravel()).reshape(m, m).T
+    return sla.lu_factor(J, overwrite_a=True, check_finite=False)
 
 
 def _newton_step_dense(game, F, lu, basis):
@@ -162,8 +179,8 @@ def _newton_step_krylov(game, P, F, Acl, tol):
     return [0.5 * (D + D.T) for D in unpack(d)]
 
 
-_DENSE_LIMIT = 250     # unknowns N n(n+1)/2 up to which the Newton system is dense
-_CHORD_BELOW = 3e-2   # relative residual below which the Jacobian is reused
+_DENSE_LIMIT = 900     # unknowns N n(n+1)/2 up to which the Newton system is dense
+_CHORD_BELOW = 1e-2   # relative residual below which the Jacobian is reused
 
 
 def _newton(game, P0, tol, max_iter, label):

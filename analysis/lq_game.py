@@ -177,6 +177,9 @@ class LQGame:
         object.__setattr__(self, "_S", [Bs[j] @ Rinv[j] @ Bs[j].T for j in range(N)])
         object.__setattr__(self, "_Sij", [[Bs[j] @ Rinv[j] @ Rs[i][j] @ Rinv[j] @ Bs[j].T
                                            for j in range(N)] for i in range(N)])
+        object.__setattr__(self, "_S_stack", np.array(self._S))
+        object.__setattr__(self, "_Sij_stack", np.array(self._Sij))
+        object.__setattr__(self, "_Q_stack", np.array(Qs))
 
     @property
     def n(self):
@@ -205,20 +208,20 @@ class LQGame:
         return self.A - sum(B @ K for B, K in zip(self.B, gains))
 
     def residuals(self, P):
-        """Left sides of the coupled algebraic Riccati equations (spec section 3)."""
-        Acl = self.A - sum(S @ p for S, p in zip(self._S, P))
-        out = []
-        for i in range(self.N):
-            F = Acl.T @ P[i] + P[i] @ Acl + self.Q[i] + P[i] @ self._S[i] @ P[i]
-            for j in range(self.N):
-                if j != i:
-                    F = F + P[j] @ self._Sij[i][j] @ P[j]
-            out.append(0.5 * (F + F.T))
-        return out
+        """Left sides F_i of the coupled algebraic Riccati equations (spec section 3).
+
+        F_i = A_cl' P_i + P_i A_cl + Q_i + sum_j P_j S_ij P_j (S_ii = S_i), as an
+        (N, n, n) array, all players at once.
+        """
+        P = np.asarray(P, dtype=float)
+        Acl = self.A - np.einsum("jab,jbc->ac", self._S_stack, P)
+        G = Acl.T @ P
+        F = G + G.transpose(0, 2, 1) + self._Q_stack + (P[None] @ self._Sij_stack @ P[None]).sum(1)
+        return 0.5 * (F + F.transpose(0, 2, 1))
 
     def relative_residual(self, P):
         """Largest residual entry relative to the largest |Q_i| entry."""
         return self.relative_residual_of(self.residuals(P))
 
     def relative_residual_of(self, F):
-        return max(float(np.max(np.abs(f))) for f in F) / self._qscale
+        return float(np.max(np.abs(F))) / self._qscale

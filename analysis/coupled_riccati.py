@@ -46,10 +46,11 @@ class NashSolution:
 
     @property
     def spectral_abscissa(self):
-        return float(np.max(np.linalg.eigvals(self.A_cl).real))
+        return spectral_abscissa(self.A_cl)
 
 
 def spectral_abscissa(M):
+    """Largest real part of the eigenvalues of M."""
     return float(np.max(np.linalg.eigvals(M).real))
 
 
@@ -179,7 +180,7 @@ def _newton_step_krylov(game, P, F, Acl, tol):
     return [0.5 * (D + D.T) for D in unpack(d)]
 
 
-_DENSE_LIMIT = 900     # unknowns N n(n+1)/2 up to which the Newton system is dense
+_DENSE_LIMIT = 600     # unknowns N n(n+1)/2 up to which the Newton system is dense
 _CHORD_BELOW = 1e-2   # relative residual below which the Jacobian is reused
 
 

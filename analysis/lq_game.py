@@ -134,7 +134,7 @@ class LQGame:
             if not lam > 0:
                 raise GameSpecError(
                     f"R[{i}][{i}]: must be positive definite (smallest eigenvalue "
-                    f"{lam:.3g}); player {i} needs a positive weight on its own input")
+                    f"{lam:.3g}); player index {i} needs a positive weight on its own input")
         indefinite = {}
         for i in range(N):
             lam = _min_eig(Qs[i])

@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,6 +26,42 @@ class ModelConfig:
 
 
 @dataclass
+class GameWeights:
+    """Two-player weights in the paper's block form (15), replacing the preset's.
+
+    Per-joint diagonals (7 values each) of Q = [[Q11, Q12], [Q12, Q22]] and
+    L = [[L11, L12], [L12, L22]], and scalars r11, r12, r21, r22 for R_ij = r_ij I.
+    """
+
+    q11: typing.List[float] = field(default_factory=lambda: [7.0, 9.0, 7.0, 10.0, 5.0, 8.0, 5.0])
+    q12: typing.List[float] = field(default_factory=lambda: [6.0] * 7)
+    q22: typing.List[float] = field(default_factory=lambda: [3.5, 4.5, 3.5, 5.0, 2.5, 4.0, 2.5])
+    l11: typing.List[float] = field(default_factory=lambda: [7.0, 9.0, 70.0, 15.0, 25.0, 80.0, 25.0])
+    l12: typing.List[float] = field(default_factory=lambda: [2.0] * 7)
+    l22: typing.List[float] = field(default_factory=lambda: [3.5, 4.5, 35.0, 7.5, 12.5, 40.0, 12.5])
+    r11: float = 10.0
+    r12: float = 1.0
+    r21: float = 1.0
+    r22: float = 7.5
+    allow_indefinite: bool = False   # accept an indefinite Q or L (as the paper's Q is)
+
+    def matrices(self):
+        """(Q, L, R) as arrays; raises ConfigError naming a malformed field."""
+        for name in ("q11", "q12", "q22", "l11", "l12", "l22"):
+            v = getattr(self, name)
+            if len(v) != 7 or not all(isinstance(x, (int, float)) and math.isfinite(x)
+                                      for x in v):
+                raise ConfigError(f"weights.{name}: {v!r} is invalid; give 7 finite "
+                                  "per-joint values")
+        d = np.diag
+        Q = np.block([[d(self.q11), d(self.q12)], [d(self.q12), d(self.q22)]])
+        L = np.block([[d(self.l11), d(self.l12)], [d(self.l12), d(self.l22)]])
+        I = np.eye(7)
+        R = [[self.r11 * I, self.r12 * I], [self.r21 * I, self.r22 * I]]
+        return Q, L, R
+
+
+@dataclass
 class ScenarioConfig:
     """The pick-and-place run. See README for every field."""
 
@@ -43,6 +80,7 @@ class ScenarioConfig:
     saturate: bool = False           # clip tau at the effort limits
     plant: ModelConfig = field(default_factory=ModelConfig)       # the simulated arm
     controller: ModelConfig = field(default_factory=ModelConfig)  # the controller's model
+    weights: typing.Optional[GameWeights] = None  # custom two-player weights (else preset)
 
     def validate(self):
         """Raise ConfigError naming the first bad field; returns self."""
@@ -60,6 +98,10 @@ class ScenarioConfig:
             fail("n_players", self.n_players, "use 2, or 3 with preset 'default'")
         if self.n_players == 3 and self.preset != "default":
             fail("n_players", self.n_players, "3 players exist only for preset 'default'")
+        if self.weights is not None:
+            if self.n_players != 2:
+                fail("n_players", self.n_players, "custom weights are for two players")
+            self.weights.matrices()
         if self.horizon not in ("infinite", "finite"):
             fail("horizon", self.horizon, "use 'infinite' or 'finite'")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) \

@@ -62,9 +62,28 @@ class GainSchedule:
         return lambda t: self.gains(t)[i]
 
 
+def _weights_message(msg):
+    """A GameSpecError about the weights game, in the config's field names."""
+    names = {"Q[0]": "weights.q11/q12/q22", "Q[1]": "weights.l11/l12/l22",
+             "R[0][0]": "weights.r11", "R[0][1]": "weights.r12", "R[1][0]": "weights.r21",
+             "R[1][1]": "weights.r22", "pass allow_indefinite=True": "set "
+             "weights.allow_indefinite: true"}
+    for k, v in names.items():
+        msg = msg.replace(k, v)
+    return msg
+
+
 def solve_game(config):
     """The game of the config and its solution (constant gains or the DRE's K_i(t))."""
-    game = presets.preset_game(config.preset, config.alpha, config.n_players)
+    if config.weights is not None:
+        Q, L, R = config.weights.matrices()
+        try:
+            game = presets.game_from_weights([Q, L], R, config.alpha,
+                                             allow_indefinite=config.weights.allow_indefinite)
+        except an.GameSpecError as exc:
+            raise ConfigError(_weights_message(str(exc))) from None
+    else:
+        game = presets.preset_game(config.preset, config.alpha, config.n_players)
     if config.horizon == "finite":
         return game, an.solve_nash_dre(game, config.duration)
     return game, an.solve_nash_care(game)

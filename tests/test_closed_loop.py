@@ -177,3 +177,19 @@ def test_saturation_reports_time_saturated():
     lim = np.array(list(r.metrics["effort_limit_nm"].values()))
     assert np.all(np.abs(r.tau) <= lim + 1e-9)
     assert r.metrics["time_saturated_s"] > 0.0
+
+
+def test_custom_weights_reproduce_the_paper_preset_and_are_validated():
+    from diagrams.pick_and_place import solve_game
+    paper = solve_game(ScenarioConfig(preset="paper"))[1]
+    with pytest.warns(an.IndefiniteWeightWarning, match=r"Q\[0\]"):
+        mine = solve_game(ScenarioConfig(weights=diagrams.GameWeights(allow_indefinite=True)))[1]
+    for a, b in zip(paper.K, mine.K):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    with pytest.raises(diagrams.ConfigError, match=r"weights.q11/q12/q22: not positive "
+                                                   r"semi-definite.*weights.allow_indefinite"):
+        solve_game(ScenarioConfig(weights=diagrams.GameWeights()))
+    with pytest.raises(diagrams.ConfigError, match=r"weights.r22: must be positive definite"):
+        solve_game(ScenarioConfig(weights=diagrams.GameWeights(r22=-1.0)))
+    with pytest.raises(diagrams.ConfigError, match=r"weights.l12: .* give 7"):
+        ScenarioConfig(weights=diagrams.GameWeights(l12=[1.0])).validate()

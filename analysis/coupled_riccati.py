@@ -135,15 +135,13 @@ def _newton_jacobian(game, P, Acl, basis):
 
 
 def _newton_step_dense(game, F, lu, basis):
+    """The Newton (or chord) step D, an (N, n, n) stack, from the LU factors."""
     iu = basis[0]
-    n, N, m = game.n, game.N, len(basis[0][0])
-    d = sla.lu_solve(lu, -np.concatenate([f[iu] for f in F]), check_finite=False)
-    D = []
-    for i in range(N):
-        X = np.zeros((n, n))
-        X[iu] = d[i * m:(i + 1) * m]
-        D.append(X + np.triu(X, 1).T)
-    return D
+    n, N, m = game.n, game.N, len(iu[0])
+    d = sla.lu_solve(lu, -np.asarray(F)[:, iu[0], iu[1]].ravel(), check_finite=False)
+    D = np.zeros((N, n, n))
+    D[:, iu[0], iu[1]] = d.reshape(N, m)
+    return D + np.triu(D, 1).transpose(0, 2, 1)
 
 
 def _newton_step_krylov(game, P, F, Acl, tol):
@@ -191,7 +189,7 @@ def _newton(game, P0, tol, max_iter, label):
     after any chord step that does not cut it tenfold; otherwise its LU factors are
     reused (a chord step: near the solution it converges almost as fast, far cheaper).
     """
-    P = [np.array(p, dtype=float) for p in P0]
+    P = np.array(P0, dtype=float)
     n, N = game.n, game.N
     dense = N * n * (n + 1) // 2 <= _DENSE_LIMIT
     basis = _sym_basis(n) if dense else None
@@ -209,12 +207,13 @@ def _newton(game, P0, tol, max_iter, label):
                 D = _newton_step_dense(game, F, lu, basis)
             else:
                 Acl = game.A - sum(S @ p for S, p in zip(game.S, P))
-                D, fresh = _newton_step_krylov(game, P, F, Acl, 1e-3 * min(1.0, res) + 1e-14), True
+                D, fresh = np.array(_newton_step_krylov(game, P, F, Acl,
+                                                        1e-3 * min(1.0, res) + 1e-14)), True
         except (np.linalg.LinAlgError, ValueError):
             raise _Attempt(f"{label}: singular Newton system at iteration {it}") from None
         step = 1.0
         for _ in range(12 if fresh else 1):
-            Pn = [p + step * d for p, d in zip(P, D)]
+            Pn = P + step * D
             Fn = game.residuals(Pn)
             rn = game.relative_residual_of(Fn)
             if rn < res or res < 1e3 * tol:
@@ -229,7 +228,7 @@ def _newton(game, P0, tol, max_iter, label):
         fresh = False
         P, F, res = Pn, Fn, rn
         if res <= tol:
-            return P, it
+            return list(P), it
         if res > 1e12:
             raise _Attempt(f"{label}: diverged (relative residual {res:.3g}) at iteration {it}")
     raise _Attempt(f"{label}: ran out of iterations ({max_iter}), relative residual {res:.3g}")

@@ -271,3 +271,14 @@ def test_search_finds_the_paper_equilibrium_and_continues_from_it():
     again = an.solve_nash_care(g, initial=found[0], method="newton")
     for a, b in zip(again.P, found[0].P):
         np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-10)
+
+
+def test_krylov_newton_agrees_with_dense_newton(monkeypatch):
+    from analysis import bench, coupled_riccati as cr
+    g = bench.scaled_game(9, 3)
+    dense = an.solve_nash_care(g, method="newton")
+    monkeypatch.setattr(cr, "_DENSE_LIMIT", 0)
+    krylov = an.solve_nash_care(g, method="newton")
+    assert krylov.residual <= 1e-12
+    for a, b in zip(dense.P, krylov.P):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-10)

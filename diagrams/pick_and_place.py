@@ -203,7 +203,7 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
     extra = {}
     if meshcat is not None:
         from .replay import add_visualization
-        extra = add_visualization(builder, plant, scene_graph, meshcat, desired, config)
+        extra = add_visualization(builder, scene_graph, meshcat, desired)
     diagram = builder.Build()
     diagram.set_name("nash_pick_and_place")
     x0 = initial_state(config, trajectory)

@@ -27,7 +27,7 @@ def start_meshcat():
     return Meshcat()
 
 
-def add_visualization(builder, plant, scene_graph, meshcat, desired, config):
+def add_visualization(builder, scene_graph, meshcat, desired):
     """Visualisers for the arm and scene, and for the ghost arm at q_des."""
     period = 1.0 / REPLAY_FPS
     robot = MeshcatVisualizer.AddToBuilder(

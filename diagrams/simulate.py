@@ -98,7 +98,7 @@ def compute_metrics(res_arrays, handles, wall, sim_time):
     }
 
 
-def simulate(config: ScenarioConfig, meshcat=None, progress=None, handles_only=False):
+def simulate(config: ScenarioConfig, meshcat=None, progress=None):
     """Build and run the scenario; returns a SimulationResult with metrics.
 
     progress: optional callable(t, duration) called about every simulated second.

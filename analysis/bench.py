@@ -11,17 +11,6 @@ from . import presets
 from .coupled_riccati import solve_nash_care
 
 
-def median_time(fn, repeats=30, warmup=2):
-    for _ in range(warmup):
-        fn()
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
-
-
 def scaled_game(n_joints, n_players, alpha=presets.ALPHA):
     """The default game's weights tiled over n_joints joints, for n_players players.
 

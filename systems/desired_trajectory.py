@@ -95,6 +95,7 @@ def DesiredTrajectory_(T):
         def _construct(self, trajectory, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.trajectory = trajectory
+            self._last = (None, None)        # (t, (q, v, vdot)): the three ports share it
             n = trajectory.n
             self.q_desired = self.DeclareVectorOutputPort("q_desired", n, self.CalcQDesired)
             self.v_desired = self.DeclareVectorOutputPort("v_desired", n, self.CalcVDesired)
@@ -107,7 +108,9 @@ def DesiredTrajectory_(T):
         def _eval(self, context, k):
             t = context.get_time()
             t = t.value() if T == AutoDiffXd else t
-            return self.trajectory.eval(t)[k]
+            if self._last[0] != t:
+                self._last = (t, self.trajectory.eval(t))
+            return self._last[1][k]
 
         def CalcQDesired(self, context, output):
             output.SetFromVector(self._eval(context, 0))

@@ -25,6 +25,8 @@ def GameCost_(T):
             self.e = self.DeclareVectorInputPort("e", self.Q[0].shape[0])
             self.u = [self.DeclareVectorInputPort(f"u{j}", self.R[0][j].shape[0])
                       for j in range(N)]
+            self._Q_stack = np.array(self.Q)                              # (N, n, n)
+            self._R_stack = [np.array([self.R[i][j] for i in range(N)]) for j in range(N)]
             index = self.DeclareContinuousState(N)
             self.J = self.DeclareStateOutputPort("J", index)
 
@@ -33,14 +35,11 @@ def GameCost_(T):
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             e = self.e.Eval(context)
-            u = [p.Eval(context) for p in self.u]
-            rates = []
-            for i, Qi in enumerate(self.Q):
-                r = e @ Qi @ e
-                for j, uj in enumerate(u):
-                    r = r + uj @ self.R[i][j] @ uj
-                rates.append(0.5 * r)
-            derivatives.get_mutable_vector().SetFromVector(np.array(rates))
+            rates = (self._Q_stack @ e) @ e
+            for port, Rj in zip(self.u, self._R_stack):
+                uj = port.Eval(context)
+                rates = rates + (Rj @ uj) @ uj
+            derivatives.get_mutable_vector().SetFromVector(0.5 * rates)
 
     return Impl
 

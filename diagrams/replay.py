@@ -8,9 +8,12 @@ and stays on the place marker after release.
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
+
 import numpy as np
 from pydrake.geometry import (Box, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
                               SceneGraph)
+from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
@@ -18,8 +21,33 @@ import models
 from models import generate as scene
 
 REPLAY_FPS = 20.0
-GHOST_OPACITY = 0.3
+GHOST_COLOR = Rgba(0.25, 0.6, 1.0, 0.25)      # translucent blue: the arm at q_des
+GHOST_INFLATION = 1.15                          # ghost radii, so it sheathes a tracking arm
 BLOCK_PATH = "/carried_block"
+
+
+def _ghost_urdf():
+    """The arm's URDF without colours (so the ghost colour applies) and without the torso.
+
+    Its cylinders are a little wider than the arm's, so that while the arm tracks well
+    the ghost shows as a sheath around it instead of flickering through its surface.
+    """
+    tree = ET.parse(models.MODELS_DIR / "baxter_left_arm.urdf")
+    root = tree.getroot()
+    for link in root.iter("link"):
+        for visual in list(link.findall("visual")):
+            if link.get("name") == "torso":
+                link.remove(visual)
+            else:
+                for material in list(visual.findall("material")):
+                    visual.remove(material)
+                for cyl in visual.iter("cylinder"):
+                    cyl.set("radius", repr(float(cyl.get("radius")) * GHOST_INFLATION))
+        for collision in list(link.findall("collision")):
+            link.remove(collision)
+    for material in list(root.findall("material")):
+        root.remove(material)
+    return ET.tostring(root, encoding="unicode")
 
 
 def start_meshcat():
@@ -36,15 +64,15 @@ def add_visualization(builder, scene_graph, meshcat, desired):
     ghost_sg = builder.AddNamedSystem("ghost_scene_graph", SceneGraph())
     ghost_plant = MultibodyPlant(0.0)
     ghost_plant.RegisterAsSourceForSceneGraph(ghost_sg)
-    models.add_baxter_arm(ghost_plant)
+    Parser(ghost_plant).AddModelsFromString(_ghost_urdf(), "urdf")
     ghost_plant.Finalize()
     to_pose = builder.AddNamedSystem("ghost_pose", MultibodyPositionToGeometryPose(ghost_plant))
     builder.Connect(desired.q_desired, to_pose.get_input_port())
     builder.Connect(to_pose.get_output_port(),
                     ghost_sg.get_source_pose_port(ghost_plant.get_source_id()))
     ghost = MeshcatVisualizer.AddToBuilder(
-        builder, ghost_sg, meshcat, MeshcatVisualizerParams(publish_period=period,
-                                                            prefix="ghost"))
+        builder, ghost_sg, meshcat, MeshcatVisualizerParams(
+            publish_period=period, prefix="ghost", default_color=GHOST_COLOR))
     return dict(meshcat=meshcat, robot_visualizer=robot, ghost_visualizer=ghost,
                 ghost_plant=ghost_plant)
 
@@ -71,7 +99,6 @@ def finish_replay(handles, result, path):
             meshcat.SetTransform(BLOCK_PATH, X, time_in_recording=float(t))
     meshcat.StopRecording()
     meshcat.PublishRecording()
-    meshcat.SetProperty("/drake/ghost", "modulated_opacity", GHOST_OPACITY)
     meshcat.SetProperty("/Axes", "visible", False)
     meshcat.SetCameraPose(np.array([1.9, -0.6, 0.7]), np.array([0.55, 0.35, -0.05]))
     html = meshcat.StaticHtml()

@@ -30,9 +30,14 @@ def test_replay_is_self_contained_and_small(replay_run):
     html = path.read_text()
     assert "<script src=\"http" not in html and "<link href=\"http" not in html
     assert 'src="http' not in html and "src='http" not in html
-    # The ghost arm is a second visualiser, fed by the desired trajectory.
+    # The ghost arm is a second visualiser, fed by the desired trajectory, drawn in a
+    # translucent colour of its own (its model carries no colours, no torso).
     ghost = result.handles.extra["ghost_visualizer"]
     assert result.handles.diagram.GetSubsystemByName(ghost.get_name()) is ghost
+    assert replay.GHOST_COLOR.a() < 1.0
+    urdf = replay._ghost_urdf()
+    assert "<material" not in urdf and "torso_visual" not in urdf and "<collision" not in urdf
+    assert urdf.count("<visual") >= 10
 
 
 def test_block_rests_travels_and_stays_placed(replay_run):
@@ -73,9 +78,9 @@ def _screenshot(exe, html, png, profile):
 
 
 def _red(img):
-    """Baxter's dark-red links."""
+    """Baxter's dark-red links (also seen through the translucent blue ghost)."""
     r, g, b = img[..., 0], img[..., 1], img[..., 2]
-    return (r > 0.25) & (r > 2.0 * g) & (r > 2.0 * b)
+    return (r > 0.2) & (r > 1.6 * g) & (r > 1.2 * b)
 
 
 def test_chromium_draws_the_arm(replay_run, tmp_path):

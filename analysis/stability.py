@@ -120,21 +120,36 @@ def decrease_check(values, floor):
     return bool(dv.size and largest < 0), largest, int(dv.size)
 
 
-def bisect_threshold(is_stable, lo, hi, tol=1e-3, max_iter=60):
-    """Largest x in [lo, hi] with is_stable(x), assuming stable at lo and monotone.
+def follow_branch(evaluate, lo, hi, steps=24, spacing="geometric", tol=1e-3):
+    """Largest parameter in [lo, hi] up to which a continued equilibrium stays stable.
 
-    Returns (x, bracketed): bracketed False means hi itself is stable (a lower bound).
+    evaluate(value, guess) -> (stable, state): the equilibrium near `guess` at `value`
+    (stable False when none is found near it, or when it is unstable). Adaptive
+    continuation from lo: a step that succeeds is accepted and the next one is longer;
+    one that fails is halved and retried from the last stable state, so the answer is
+    never a jump to another branch. The first step is (hi - lo) / steps, in log space
+    for spacing "geometric" (lo > 0) and in the parameter itself for "linear".
+    Stops when a failing step is below tol (relative). hi may lie below lo. Returns
+    (value, bracketed, state); bracketed False: stable all the way to hi.
     """
-    if not is_stable(lo):
-        raise ValueError(f"bisect_threshold: not stable at the lower end {lo}")
-    if is_stable(hi):
-        return hi, False
-    for _ in range(max_iter):
-        if hi - lo <= tol * max(1.0, abs(lo)):
-            break
-        mid = 0.5 * (lo + hi)
-        if is_stable(mid):
-            lo = mid
+    stable, state = evaluate(lo, None)
+    if not stable:
+        raise ValueError(f"follow_branch: not stable at the start of the branch ({lo})")
+    geometric = spacing == "geometric"
+    to_s = np.log if geometric else (lambda x: x)
+    from_s = np.exp if geometric else (lambda x: x)
+    s, s_end = to_s(lo), to_s(hi)
+    h = (s_end - s) / steps                  # signed: hi may be below lo
+    good = lo
+    while (s_end - s) * np.sign(h) > 0:
+        s_try = s + h if (s_end - s - h) * np.sign(h) > 0 else s_end
+        v = float(hi) if s_try == s_end else float(from_s(s_try))
+        ok, new = evaluate(v, state)
+        if ok:
+            s, good, state = s_try, v, new
+            h *= 1.5
         else:
-            hi = mid
-    return lo, True
+            h *= 0.5
+            if abs(float(from_s(s + h)) - good) <= tol * max(1.0, abs(good)):
+                return good, True, state
+    return good, False, state

@@ -29,13 +29,15 @@ from .pick_and_place import build_pick_and_place, solve_game
 
 
 NOISE_RAD = 1e-6
+SAG_RAD = 0.05    # a held posture this far off q_des is the paper's whole initial error
 
 
-def equilibrium_loop(config, game_solution, q_des=None):
+def equilibrium_loop(config, game_solution, q_des=None, q_guess=None):
     """The closed loop holding q_des, at its equilibrium (found when the model is wrong).
 
+    q_guess: where to look first (a neighbouring equilibrium when following a branch).
     Returns (diagram, context, handles, x_eq) or raises RuntimeError when no
-    equilibrium is found near q_des.
+    equilibrium is found.
     """
     q_des = models.HOME_Q if q_des is None else np.asarray(q_des, dtype=float)
     traj = SmoothJointTrajectory.constant(q_des)
@@ -53,7 +55,10 @@ def equilibrium_loop(config, game_solution, q_des=None):
     if config.plant != config.controller:
         lim = models.arm_limits(h.plant, h.arm)
         best = None
-        for start in (q_des, 0.5 * (lim["lower"] + lim["upper"]), models.HOME_Q):
+        # Following a branch, look only near the neighbouring equilibrium (no jumps).
+        starts = [np.asarray(q_guess, dtype=float)] if q_guess is not None else \
+            [q_des, 0.5 * (lim["lower"] + lim["upper"])]
+        for start in starts:
             sol = least_squares(vdot, start, xtol=1e-15, ftol=1e-15, gtol=1e-15)
             if best is None or np.max(np.abs(sol.fun)) < np.max(np.abs(best.fun)):
                 best = sol
@@ -71,9 +76,9 @@ def equilibrium_loop(config, game_solution, q_des=None):
     return diagram, ctx, h, x
 
 
-def linearized_loop(config, game_solution, q_des=None):
+def linearized_loop(config, game_solution, q_des=None, q_guess=None):
     """(A_e, verdict, x_eq) of Drake's Linearize of the closed loop at its equilibrium."""
-    diagram, ctx, h, x = equilibrium_loop(config, game_solution, q_des)
+    diagram, ctx, h, x = equilibrium_loop(config, game_solution, q_des, q_guess)
     idx = st.state_indices(diagram, ctx, h.plant)
     A_e, _ = st.linearize_error_dynamics(diagram, ctx, idx, config.alpha * np.eye(7))
     return A_e, st.verdict(A_e), x
@@ -83,11 +88,49 @@ def _with_plant(config, **changes):
     return dataclasses.replace(config, plant=dataclasses.replace(config.plant, **changes))
 
 
-def _stable(config, game_solution):
+def _stable(config, game_solution, q_guess=None):
+    """(stable, q_eq): Drake's verdict at the equilibrium found near q_guess."""
     try:
-        return linearized_loop(config, game_solution)[1].stable
+        _, v, x = linearized_loop(config, game_solution, q_guess=q_guess)
+        return v.stable, x[:7]
     except RuntimeError:
-        return False
+        return False, None
+
+
+def _branch_point(make, gs, nominal, value, A_cl):
+    """Drake's linearisation at `value`, on the equilibrium branch followed from nominal."""
+    def found(v, guess):
+        try:
+            return True, equilibrium_loop(make(v), gs, q_guess=guess)[3][:7]
+        except RuntimeError:
+            return False, None
+    spacing = "linear" if nominal == 0.0 else "geometric"
+    reached, bracketed, q = st.follow_branch(found, nominal, value, spacing=spacing, steps=8)
+    if bracketed:
+        return dict(stable=False, note=f"the branch ends at {reached:.4g}: "
+                                       + _failure_reason(make(value), gs, q))
+    A_m, v_m, x_m = linearized_loop(make(float(value)), gs, q_guess=q)
+    return dict(stable=v_m.stable, spectral_abscissa=v_m.spectral_abscissa,
+                eigenvalue_shift=st.eigenvalue_distance(A_m, A_cl),
+                equilibrium_offset_rad=float(np.max(np.abs(x_m[:7] - models.HOME_Q))))
+
+
+def _failure_reason(config, gs, q_guess):
+    try:
+        return linearized_loop(config, gs, q_guess=q_guess)[1].text()
+    except RuntimeError as exc:
+        return str(exc)
+
+
+def _margin(exact, gs, make, lo, hi, spacing, max_sag=None):
+    """follow_branch on Drake's verdict; with max_sag, the held posture must also stay
+    within max_sag rad of q_des."""
+    def evaluate(value, guess):
+        ok, q = _stable(make(value), gs, guess)
+        if ok and max_sag is not None:
+            ok = float(np.max(np.abs(q - models.HOME_Q))) <= max_sag
+        return ok, q
+    return st.follow_branch(evaluate, lo, hi, spacing=spacing)
 
 
 def stability_report(config, instants=(1.0, 4.0, 8.0, 12.0, 16.0, 19.0), margins=True,
@@ -160,36 +203,47 @@ def stability_report(config, instants=(1.0, 4.0, 8.0, 12.0, 16.0, 19.0), margins
             report["configured_model_error"] = dict(verdict=f"UNSTABLE: {exc}", stable=False)
 
     if margins:
-        samples = samples or dict(mass_scale=[0.5, 1.5, 2.0, 4.0], payload_kg=[1.0, 2.0, 5.0])
+        samples = samples or dict(mass_scale=[0.5, 1.05, 1.5, 2.0], payload_kg=[0.5, 1.0, 2.0])
+        nominal = dict(mass_scale=1.0, payload_kg=0.0)
         moves = []
         for key, values in samples.items():
             for val in values:
-                cfg = _with_plant(exact, **{key: val})
-                try:
-                    A_m, v_m, x_m = linearized_loop(cfg, gs)
-                    moves.append(dict(error=key, value=val, stable=v_m.stable,
-                                      spectral_abscissa=v_m.spectral_abscissa,
-                                      eigenvalue_shift=st.eigenvalue_distance(A_m, A_cl),
-                                      equilibrium_offset_rad=float(np.max(np.abs(
-                                          x_m[:7] - models.HOME_Q)))))
-                except RuntimeError as exc:
-                    moves.append(dict(error=key, value=val, stable=False, note=str(exc)))
-        m_max, m_br = st.bisect_threshold(
-            lambda s: _stable(_with_plant(exact, mass_scale=s), gs), *mass_bounds, tol=1e-3)
-        inv_max, inv_br = st.bisect_threshold(
-            lambda r: _stable(_with_plant(exact, mass_scale=1.0 / r), gs),
-            1.0, 1.0 / min_mass_scale, tol=1e-3)
-        p_max, p_br = st.bisect_threshold(
-            lambda m: _stable(_with_plant(exact, payload_kg=m), gs) if m > 0 else True,
-            *payload_bounds, tol=1e-3)
+                make = lambda v, key=key: _with_plant(exact, **{key: v})
+                moves.append(dict(error=key, value=val,
+                                  **_branch_point(make, gs, nominal[key], val, A_cl)))
+        m_max, m_br, q_m = _margin(exact, gs, lambda v: _with_plant(exact, mass_scale=v),
+                                   *mass_bounds, "geometric")
+        inv_max, inv_br, _ = _margin(exact, gs,
+                                     lambda r: _with_plant(exact, mass_scale=1.0 / r),
+                                     1.0, 1.0 / min_mass_scale, "geometric")
+        p_max, p_br, q_p = _margin(exact, gs, lambda m: _with_plant(exact, payload_kg=m),
+                                   *payload_bounds, "linear")
+        sag = SAG_RAD
+        m_sag = _margin(exact, gs, lambda v: _with_plant(exact, mass_scale=v),
+                        *mass_bounds, "geometric", max_sag=sag)[0]
+        p_sag = _margin(exact, gs, lambda m: _with_plant(exact, payload_kg=m),
+                        *payload_bounds, "linear", max_sag=sag)[0]
+        limits = {}
+        for name, make, value, bracketed, q in (
+                ("mass_scale_max", lambda v: _with_plant(exact, mass_scale=v), m_max, m_br, q_m),
+                ("payload_kg_max", lambda v: _with_plant(exact, payload_kg=v), p_max, p_br, q_p)):
+            if bracketed:
+                limits[name] = _failure_reason(make(value * 1.01 + 1e-3), gs, q)
         report["margins"] = dict(
             eigenvalue_moves=moves,
             mass_scale_max=m_max, mass_scale_bracketed=m_br,
+            mass_scale_max_sag_rad=float(np.max(np.abs(q_m - models.HOME_Q))),
             mass_scale_min=1.0 / inv_max, mass_scale_min_bracketed=inv_br,
             payload_kg_max=p_max, payload_bracketed=p_br,
+            payload_max_sag_rad=float(np.max(np.abs(q_p - models.HOME_Q))),
+            limited_by=limits,
+            sag_limit_rad=sag, mass_scale_max_within_sag=m_sag,
+            payload_kg_max_within_sag=p_sag,
             note="largest true/model mass-and-inertia ratio, and largest unmodelled "
-                 "gripper payload, for which Drake's linearisation at the equilibrium "
-                 "stays stable (bisection; 'bracketed' false: stable up to the bound)")
+                 "gripper payload, for which Drake's linearisation at the holding "
+                 "equilibrium stays stable; the equilibrium is followed from the exact "
+                 "model (continuation, then bisection; 'bracketed' false: stable up to "
+                 "the bound); *_sag_rad: how far that equilibrium is from q_des")
     return report
 
 
@@ -226,11 +280,18 @@ def format_report(r):
             else:
                 lines.append(f"    {mv['error']} = {mv['value']}: {mv['note']}")
         lines.append(f"    largest mass/inertia scale kept stable: {m['mass_scale_max']:.3f}"
-                     + ("" if m["mass_scale_bracketed"] else " (stable up to the search bound)"))
+                     + ("" if m["mass_scale_bracketed"] else " (stable up to the search bound)")
+                     + f", the held posture then {m['mass_scale_max_sag_rad']:.3f} rad off")
         lines.append(f"    smallest mass/inertia scale kept stable: {m['mass_scale_min']:.4f}"
                      + ("" if m["mass_scale_min_bracketed"] else " (stable down to the search bound)"))
         lines.append(f"    largest gripper payload kept stable: {m['payload_kg_max']:.3f} kg"
-                     + ("" if m["payload_bracketed"] else " (stable up to the search bound)"))
+                     + ("" if m["payload_bracketed"] else " (stable up to the search bound)")
+                     + f", the held posture then {m['payload_max_sag_rad']:.3f} rad off")
+        for name, why in m["limited_by"].items():
+            lines.append(f"    just beyond {name}: {why}")
+        lines.append(f"    keeping the held posture within {m['sag_limit_rad']} rad: mass/inertia "
+                     f"scale up to {m['mass_scale_max_within_sag']:.4f}, payload up to "
+                     f"{m['payload_kg_max_within_sag']:.4f} kg")
     return "\n".join(lines)
 
 

@@ -71,16 +71,28 @@ def test_drake_lyapunov_solution_against_scipy():
 def test_margins_are_bracketed_and_consistent(report):
     preset, r = report
     m = r["margins"]
-    game_solution = solve_game(ScenarioConfig(preset=preset))
+    game, sol = solve_game(ScenarioConfig(preset=preset))
     exact = ScenarioConfig(preset=preset)
-    for key, value in (("mass_scale", m["mass_scale_max"]), ("payload_kg", m["payload_kg_max"])):
-        cfg = dataclasses.replace(exact, plant=ModelConfig(**{key: value}))
-        assert ds.linearized_loop(cfg, game_solution)[1].stable
+    gs = (game, sol)
+    mass = lambda v: dataclasses.replace(exact, plant=ModelConfig(mass_scale=v))
+    payload = lambda v: dataclasses.replace(exact, plant=ModelConfig(payload_kg=v))
     assert m["mass_scale_bracketed"] and m["payload_bracketed"]
-    above = dataclasses.replace(exact, plant=ModelConfig(mass_scale=m["mass_scale_max"] * 1.02))
-    assert not ds._stable(above, game_solution)
-    assert 1.0 < m["mass_scale_max"] and m["mass_scale_min"] < 1.0
-    assert m["payload_kg_max"] > 0
+    assert 1.0 < m["mass_scale_max"] and m["mass_scale_min"] < 1.0 and m["payload_kg_max"] > 0
+    # On the branch followed from the exact model: stable at each margin, lost just past it.
+    for make, nominal, value in ((mass, 1.0, m["mass_scale_max"]),
+                                 (payload, 0.0, m["payload_kg_max"])):
+        at = ds._branch_point(make, gs, nominal, value, sol.A_cl)
+        assert at["stable"], at
+        past = ds._branch_point(make, gs, nominal, value * 1.02 + 1e-3, sol.A_cl)
+        assert not past["stable"], past
+    assert set(m["limited_by"]) == {"mass_scale_max", "payload_kg_max"}
+    # The posture-keeping margins: within SAG_RAD at the margin, beyond it a little past.
+    for make, nominal, value in ((mass, 1.0, m["mass_scale_max_within_sag"]),
+                                 (payload, 0.0, m["payload_kg_max_within_sag"])):
+        assert ds._branch_point(make, gs, nominal, value, sol.A_cl)[
+            "equilibrium_offset_rad"] <= ds.SAG_RAD
+        assert ds._branch_point(make, gs, nominal, value * 1.05 + 1e-3, sol.A_cl)[
+            "equilibrium_offset_rad"] > ds.SAG_RAD
 
 
 def test_linearize_with_model_error_against_finite_differences():
@@ -114,3 +126,20 @@ def test_unstable_configuration_gets_a_verdict_not_a_crash():
     assert v["verdict"].startswith("UNSTABLE")
     assert v["offending"] and all(z[0] >= 0 for z in v["offending"])
     assert "UNSTABLE" in ds.format_report(r)
+
+
+def test_follow_branch_finds_the_edge_without_jumping():
+    # A solver that only converges from a guess within 0.3 of the answer, on a branch
+    # that is stable below 3.7: the continuation must creep up to 3.7, not stop early.
+    def evaluate(v, guess):
+        guess = 0.0 if guess is None else guess
+        if abs(v - guess) > 0.3:
+            return False, None
+        return v < 3.7, v
+    v, bracketed, state = st.follow_branch(evaluate, 0.0, 100.0, spacing="linear", tol=1e-6)
+    assert bracketed and v == pytest.approx(3.7, abs=1e-5) and state == v
+    # Downwards, geometric: stable above 0.2.
+    v, bracketed, _ = st.follow_branch(lambda v, g: (v > 0.2, v), 1.0, 1e-3, tol=1e-6)
+    assert bracketed and v == pytest.approx(0.2, rel=1e-5)
+    v, bracketed, _ = st.follow_branch(lambda v, g: (True, v), 1.0, 8.0)
+    assert not bracketed and v == 8.0

@@ -84,6 +84,14 @@ def linearized_loop(config, game_solution, q_des=None, q_guess=None):
     return A_e, st.verdict(A_e), x
 
 
+def _interpolated(config, t):
+    """The config with its model errors scaled by t (0: exact model, 1: as configured)."""
+    def mix(m):
+        return ModelConfig(mass_scale=1.0 + t * (m.mass_scale - 1.0), payload_kg=t * m.payload_kg)
+    return dataclasses.replace(config, horizon="infinite", plant=mix(config.plant),
+                               controller=mix(config.controller))
+
+
 def _with_plant(config, **changes):
     return dataclasses.replace(config, plant=dataclasses.replace(config.plant, **changes))
 
@@ -201,6 +209,8 @@ def stability_report(config, instants=(1.0, 4.0, 8.0, 12.0, 16.0, 19.0), margins
                 offending=[[z.real, z.imag] for z in v_m.offending])
         except RuntimeError as exc:
             report["configured_model_error"] = dict(verdict=f"UNSTABLE: {exc}", stable=False)
+        report["configured_model_error"]["holding_branch"] = _branch_point(
+            lambda t: _interpolated(config, t), gs, 0.0, 1.0, A_cl)
 
     if margins:
         samples = samples or dict(mass_scale=[0.5, 1.05, 1.5, 2.0], payload_kg=[0.5, 1.0, 2.0])
@@ -268,7 +278,14 @@ def format_report(r):
                      f"theory says decreasing: {p['theory_says_decreasing']}, "
                      f"observed decreasing: {p['decreasing']}")
     if "configured_model_error" in r:
-        lines.append(f"  With the configured model error: {r['configured_model_error']['verdict']}")
+        c = r["configured_model_error"]
+        lines.append(f"  With the configured model error, at the equilibrium found from q_des: "
+                     f"{c['verdict']}")
+        b = c["holding_branch"]
+        lines.append("    on the holding branch followed from the exact model: "
+                     + (b["note"] if "note" in b else
+                        f"stable: {b['stable']}, spectral abscissa {b['spectral_abscissa']:.4f}, "
+                        f"held posture {b['equilibrium_offset_rad']:.3f} rad off"))
     if "margins" in r:
         m = r["margins"]
         lines.append("  Model errors (true arm vs controller's model):")

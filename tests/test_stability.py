@@ -126,6 +126,13 @@ def test_unstable_configuration_gets_a_verdict_not_a_crash():
     assert v["verdict"].startswith("UNSTABLE")
     assert v["offending"] and all(z[0] >= 0 for z in v["offending"])
     assert "UNSTABLE" in ds.format_report(r)
+    # Followed from the exact model, the holding equilibrium leaves the joint limits first.
+    assert v["holding_branch"]["stable"] is False
+    assert "outside the joint limits" in v["holding_branch"]["note"]
+    ok = ds.stability_report(ScenarioConfig(preset="paper", plant=ModelConfig(payload_kg=0.01)),
+                             margins=False, instants=(1.0, 5.0))["configured_model_error"]
+    assert ok["stable"] and ok["holding_branch"]["stable"]
+    assert ok["holding_branch"]["equilibrium_offset_rad"] < 0.05
 
 
 def test_follow_branch_finds_the_edge_without_jumping():

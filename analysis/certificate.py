@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from .coupled_riccati import _policy_evaluation
 from .lq_game import LQGame
 
 
@@ -15,15 +16,7 @@ def cost_matrices(game: LQGame, gains):
 
     X_i solves A_cl' X_i + X_i A_cl + Q_i + sum_j K_j' R_ij K_j = 0.
     """
-    Acl = game.closed_loop(gains)
-    if np.max(np.linalg.eigvals(Acl).real) >= 0:
-        return None
-    X = []
-    for i in range(game.N):
-        W = game.Q[i] + sum(gains[j].T @ game.R[i][j] @ gains[j] for j in range(game.N))
-        Xi = sla.solve_continuous_lyapunov(Acl.T, -W)
-        X.append(0.5 * (Xi + Xi.T))
-    return X
+    return _policy_evaluation(game, gains)
 
 
 def game_cost(game: LQGame, gains, e0):

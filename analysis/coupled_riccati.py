@@ -54,16 +54,32 @@ def spectral_abscissa(M):
     return float(np.max(np.linalg.eigvals(M).real))
 
 
-def _finish(game, P, iterations, method, attempts):
+class _Attempt(Exception):
+    """Internal: one strategy ended without an acceptable answer."""
+
+
+def _solution(game, P, tol, iterations, method, label, attempts=()):
+    """The NashSolution of P, or _Attempt when P is not finite, stabilising and within tol."""
+    if any(not np.all(np.isfinite(p)) for p in P):
+        raise _Attempt(f"{label}: non-finite iterate")
     P = [0.5 * (p + p.T) for p in P]
     K = game.gains(P)
-    return NashSolution(P=P, K=K, A_cl=game.closed_loop(K),
-                        residual=game.relative_residual(P), iterations=iterations,
+    A_cl = game.closed_loop(K)
+    alpha = spectral_abscissa(A_cl)
+    if alpha >= 0:
+        raise _Attempt(f"{label}: reached a non-stabilising solution "
+                       f"(spectral abscissa {alpha:.6g})")
+    res = game.relative_residual(P)
+    if res > tol:
+        raise _Attempt(f"{label}: relative residual {res:.3g} above tol {tol:.3g}")
+    return NashSolution(P=P, K=K, A_cl=A_cl, residual=res, iterations=iterations,
                         method=method, attempts=list(attempts))
 
 
-class _Attempt(Exception):
-    """Internal: one strategy ended without an acceptable answer."""
+def _newton_solution(game, P0, tol, max_iter, label):
+    """Newton from P0 to an accepted NashSolution (method = label), or _Attempt."""
+    P, it = _newton(game, P0, tol, max_iter, label)
+    return _solution(game, P, tol, it, label, label)
 
 
 # --------------------------------------------------------------------------- Newton
@@ -202,11 +218,11 @@ def _newton(game, P0, tol, max_iter, label):
         try:
             if dense:
                 if lu is None:
-                    Acl = game.A - sum(S @ p for S, p in zip(game.S, P))
+                    Acl = game.closed_loop_of(P)
                     lu, fresh = _newton_jacobian(game, P, Acl, basis), True
                 D = _newton_step_dense(game, F, lu, basis)
             else:
-                Acl = game.A - sum(S @ p for S, p in zip(game.S, P))
+                Acl = game.closed_loop_of(P)
                 D, fresh = np.array(_newton_step_krylov(game, P, F, Acl,
                                                         1e-3 * min(1.0, res) + 1e-14)), True
         except (np.linalg.LinAlgError, ValueError):
@@ -371,25 +387,12 @@ def _dre_steady(game, label, tau_max=None):
         P = _unpack(sol.y[:, -1], game.N, game.n)
         raise _Attempt(f"{label}: no steady state within {tau_max:.3g} time units "
                        f"(relative residual {game.relative_residual(P):.3g})")
-    return _unpack(sol.y_events[1][0], game.N, game.n), int(sol.nfev)
+    return _unpack(sol.y_events[1][0], game.N, game.n)
 
 
 # ------------------------------------------------------------------------- public API
 
 _METHODS = ("auto", "newton", "lyapunov", "dre")
-
-
-def _accept(game, P, tol, label):
-    if any(not np.all(np.isfinite(p)) for p in P):
-        raise _Attempt(f"{label}: non-finite iterate")
-    Acl = game.closed_loop(game.gains(P))
-    alpha = spectral_abscissa(Acl)
-    if alpha >= 0:
-        raise _Attempt(f"{label}: reached a non-stabilising solution "
-                       f"(spectral abscissa {alpha:.6g})")
-    res = game.relative_residual(P)
-    if res > tol:
-        raise _Attempt(f"{label}: relative residual {res:.3g} above tol {tol:.3g}")
 
 
 def solve_nash_care(game: LQGame, method="auto", initial=None, tol=1e-12, max_iter=None):
@@ -431,9 +434,8 @@ def solve_nash_care(game: LQGame, method="auto", initial=None, tol=1e-12, max_it
     def run(label, fn):
         try:
             P, it = fn()
-            _accept(game, P, tol, label)
-            return _finish(game, P, it, label.split(" ")[0], attempts + [f"{label}: converged "
-                                                                          f"in {it} iterations"])
+            return _solution(game, P, tol, it, label.split(" ")[0], label,
+                             attempts + [f"{label}: converged in {it} iterations"])
         except _Attempt as a:
             attempts.append(str(a))
             return None
@@ -450,7 +452,7 @@ def solve_nash_care(game: LQGame, method="auto", initial=None, tol=1e-12, max_it
 
     def dre_then_newton(label):
         def fn():
-            P, nfev = _dre_steady(game, label)
+            P = _dre_steady(game, label)
             P, it = _newton(game, P, tol, 30, label + " (Newton polish)")
             return P, it
         return run(label, fn)

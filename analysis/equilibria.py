@@ -26,9 +26,7 @@ def _distinct(found, P, rel=1e-6):
 
 def _polish(game, P0, tol, label):
     try:
-        P, it = cr._newton(game, P0, tol, 60, label)
-        cr._accept(game, P, tol, label)
-        return cr._finish(game, P, it, label, [])
+        return cr._newton_solution(game, P0, tol, 60, label)
     except (cr._Attempt, np.linalg.LinAlgError):
         return None
 
@@ -97,7 +95,7 @@ def find_equilibria(game: LQGame, n_starts=32, seed=0, tol=1e-12, try_dre=True):
         add(_polish(game, X, tol, "team start"), "newton from team start")
     if try_dre:
         try:
-            P, _ = cr._dre_steady(game, "dre")
+            P = cr._dre_steady(game, "dre")
             add(_polish(game, P, tol, "dre"), "dre limit")
         except cr._Attempt:
             pass

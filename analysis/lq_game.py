@@ -174,11 +174,9 @@ class LQGame:
                            max(float(np.max(np.abs(q))) for q in Qs) or 1.0)
         Rinv = [np.linalg.inv(Rs[j][j]) for j in range(N)]
         object.__setattr__(self, "_Rinv", Rinv)
-        object.__setattr__(self, "_S", [Bs[j] @ Rinv[j] @ Bs[j].T for j in range(N)])
-        object.__setattr__(self, "_Sij", [[Bs[j] @ Rinv[j] @ Rs[i][j] @ Rinv[j] @ Bs[j].T
-                                           for j in range(N)] for i in range(N)])
-        object.__setattr__(self, "_S_stack", np.array(self._S))
-        object.__setattr__(self, "_Sij_stack", np.array(self._Sij))
+        object.__setattr__(self, "_S", np.array([Bs[j] @ Rinv[j] @ Bs[j].T for j in range(N)]))
+        object.__setattr__(self, "_Sij", np.array([[Bs[j] @ Rinv[j] @ Rs[i][j] @ Rinv[j] @ Bs[j].T
+                                                     for j in range(N)] for i in range(N)]))
         object.__setattr__(self, "_Q_stack", np.array(Qs))
 
     @property
@@ -191,12 +189,12 @@ class LQGame:
 
     @property
     def S(self):
-        """S_j = B_j R_jj^-1 B_j' (spec section 3)."""
+        """S_j = B_j R_jj^-1 B_j' (spec section 3), an (N, n, n) stack."""
         return self._S
 
     @property
     def Sij(self):
-        """Sij[i][j] = B_j R_jj^-1 R_ij R_jj^-1 B_j' (spec section 3)."""
+        """Sij[i][j] = B_j R_jj^-1 R_ij R_jj^-1 B_j' (spec section 3), (N, N, n, n); S_ii = S_i."""
         return self._Sij
 
     def gains(self, P):
@@ -207,6 +205,10 @@ class LQGame:
         """A - sum_j B_j K_j."""
         return self.A - sum(B @ K for B, K in zip(self.B, gains))
 
+    def closed_loop_of(self, P):
+        """A_cl = A - sum_j S_j P_j (the closed loop of the gains that P gives)."""
+        return self.A - np.einsum("jab,jbc->ac", self._S, np.asarray(P, dtype=float))
+
     def residuals(self, P):
         """Left sides F_i of the coupled algebraic Riccati equations (spec section 3).
 
@@ -214,9 +216,8 @@ class LQGame:
         (N, n, n) array, all players at once.
         """
         P = np.asarray(P, dtype=float)
-        Acl = self.A - np.einsum("jab,jbc->ac", self._S_stack, P)
-        G = Acl.T @ P
-        F = G + G.transpose(0, 2, 1) + self._Q_stack + (P[None] @ self._Sij_stack @ P[None]).sum(1)
+        G = self.closed_loop_of(P).T @ P
+        F = G + G.transpose(0, 2, 1) + self._Q_stack + (P[None] @ self._Sij @ P[None]).sum(1)
         return 0.5 * (F + F.transpose(0, 2, 1))
 
     def relative_residual(self, P):

@@ -167,16 +167,18 @@ def choose_alpha(make_game, e1_max, accel_budget, settle_time=5.0, settle_fracti
     return AlphaChoice(chosen, rows)
 
 
-def paper_departures(alpha=ALPHA):
-    """Plain-words report of every departure from, and unmet claim of, the paper."""
+def paper_departures(alpha=ALPHA, solution=None):
+    """Plain-words report of every departure from, and unmet claim of, the paper.
+
+    solution: the paper game's NashSolution at this alpha, if already solved.
+    """
     from .coupled_riccati import solve_nash_care
 
     Q, L = paper_Q(), paper_L()
     qmin = float(np.linalg.eigvalsh(Q)[0])
     bad = [JOINT_NAMES[k] for k in range(N_JOINTS)
            if np.linalg.eigvalsh(np.array([[Q11[k, k], 6.0], [6.0, 0.5 * Q11[k, k]]]))[0] < 0]
-    game = paper_game(alpha, quiet=True)
-    sol = solve_nash_care(game)
+    sol = solution or solve_nash_care(paper_game(alpha, quiet=True))
     p_eigs = [float(np.linalg.eigvalsh(p)[0]) for p in sol.P]
     lines = [
         "Hamiltonians (18)-(19) drop the 1/2 on the control terms; the gains (24)-(25) and "

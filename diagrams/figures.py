@@ -45,7 +45,7 @@ def make_figures(result, out_dir):
     ax[0].legend(loc="best")
     paths.append(_save(fig, out / "joints.png"))
 
-    fig, ax = _seven_panels(f"Tracking errors e1 = q_des - q, cf. paper Fig. 3", "e1 [rad]")
+    fig, ax = _seven_panels("Tracking errors e1 = q_des - q, cf. paper Fig. 3", "e1 [rad]")
     for k in range(7):
         ax[k].plot(t, result.e[:, k], color="tab:green", label="e1")
     ax[0].legend(loc="best")

@@ -10,7 +10,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Multiplexer
+from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
 import analysis as an
 import models
@@ -115,9 +115,26 @@ def check_trajectory(trajectory, lower, upper, dt=0.01):
 def initial_state(config, trajectory):
     """q(0) = q_des(0) + initial_error * U(0,1)^7 (seeded), v(0) = 0, as in the paper."""
     rng = np.random.default_rng(config.seed)
-    q_des, v_des, _ = trajectory.eval(trajectory.start_time)
+    q_des = trajectory.eval(0.0)[0]
     q0 = q_des + config.initial_error * rng.uniform(0.0, 1.0, size=q_des.shape)
     return np.concatenate([q0, np.zeros_like(q0)])
+
+
+def _scenario(builder, config, trajectory):
+    """What both closed loops share: the planned (or given) trajectory checked against
+    the joint limits, the simulated plant, its desired-trajectory source, and the
+    controller's own plant."""
+    config.validate()
+    plan = None
+    if trajectory is None:
+        plan = plan_pick_and_place(float(config.trajectory_duration))
+        trajectory = plan.trajectory
+    plant, scene_graph, arm = _add_plant(builder, config)
+    lim = models.arm_limits(plant, arm)
+    check_trajectory(trajectory, lim["lower"], lim["upper"])
+    desired = builder.AddNamedSystem("desired_trajectory", DesiredTrajectory(trajectory))
+    controller_plant, _ = make_arm_plant(config.controller)
+    return plan, trajectory, plant, scene_graph, arm, lim, desired, controller_plant
 
 
 def _add_plant(builder, config):
@@ -143,22 +160,13 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
     leaves out the GameCost integrators (for linearising about an equilibrium where
     the error is not zero).
     """
-    config.validate()
-    plan = None
-    if trajectory is None:
-        plan = plan_pick_and_place(float(config.trajectory_duration))
-        trajectory = plan.trajectory
-    game, solution = game_solution or solve_game(config)
-    controller_plant, _ = make_arm_plant(config.controller)
-
     builder = DiagramBuilder()
-    plant, scene_graph, arm = _add_plant(builder, config)
-    lim = models.arm_limits(plant, arm)
-    check_trajectory(trajectory, lim["lower"], lim["upper"])
+    plan, trajectory, plant, scene_graph, arm, lim, desired, controller_plant = _scenario(
+        builder, config, trajectory)
+    game, solution = game_solution or solve_game(config)
     n = plant.num_velocities()
     alpha = config.alpha * np.eye(n)
 
-    desired = builder.AddNamedSystem("desired_trajectory", DesiredTrajectory(trajectory))
     error = builder.AddNamedSystem("tracking_error", TrackingError(alpha))
     law = builder.AddNamedSystem("torque_law", NashTorqueLaw(
         controller_plant, game.N, lim["effort"] if config.saturate else None))
@@ -207,8 +215,9 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
     diagram = builder.Build()
     diagram.set_name("nash_pick_and_place")
     x0 = initial_state(config, trajectory)
-    e0 = np.concatenate([trajectory.eval(0.0)[0] - x0[:n], trajectory.eval(0.0)[1] - x0[n:]])
-    e0 = np.concatenate([e0[:n], e0[n:] + alpha @ e0[:n]])
+    q_des, v_des, _ = trajectory.eval(0.0)
+    e1 = q_des - x0[:n]
+    e0 = np.concatenate([e1, v_des - x0[n:] + alpha @ e1])      # eqs. (2)-(3) at t = 0
     return diagram, Handles(diagram=diagram, plant=plant, scene_graph=scene_graph, arm=arm,
                             controller_plant=controller_plant, desired=desired,
                             tracking_error=error, players=players, torque_law=law, cost=cost,
@@ -219,14 +228,10 @@ def build_pick_and_place(config: ScenarioConfig, trajectory=None, game_solution=
 
 def build_idc_reference(config: ScenarioConfig, kp, kd, trajectory=None):
     """The same scenario under Drake's InverseDynamicsController (kp, kd per joint)."""
-    config.validate()
-    if trajectory is None:
-        trajectory = plan_pick_and_place(float(config.trajectory_duration)).trajectory
-    controller_plant, _ = make_arm_plant(config.controller)
     builder = DiagramBuilder()
-    plant, scene_graph, arm = _add_plant(builder, config)
+    _, trajectory, plant, _, arm, _, desired, controller_plant = _scenario(
+        builder, config, trajectory)
     n = plant.num_velocities()
-    desired = builder.AddNamedSystem("desired_trajectory", DesiredTrajectory(trajectory))
     idc = builder.AddNamedSystem("inverse_dynamics_controller", InverseDynamicsController(
         controller_plant, kp=np.asarray(kp), ki=np.zeros(n), kd=np.asarray(kd),
         has_reference_acceleration=True))

@@ -60,37 +60,38 @@ def _predicted_values(handles):
     return [0.5 * float(e0 @ p @ e0) for p in P]
 
 
-def compute_metrics(res_arrays, handles, wall, sim_time):
-    t, e, tau, u, J, sat = (res_arrays[k] for k in ("t", "e", "tau", "u", "J", "saturated"))
-    n = e.shape[1] // 2
-    e1 = e[:, :n]
-    lim = models.arm_limits(handles.plant, handles.arm)
+def compute_metrics(result, wall, sim_time):
+    """The metrics.json dictionary of a run (schema baxter-nash/metrics/1, see README)."""
+    h = result.handles
+    t, tau, J, sat = result.t, result.tau, result.J, result.saturated
+    e1 = result.e[:, :h.plant.num_velocities()]
+    lim = models.arm_limits(h.plant, h.arm)
     dt = np.diff(t)
     trap = lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * dt))
-    sol = handles.solution
-    Acl = sol.A_cl if isinstance(sol, an.NashSolution) else None
-    pred = _predicted_values(handles)
+    sol = h.solution
+    pred = _predicted_values(h)
     names = list(models.SHORT_NAMES)
+    per_joint = lambda v: dict(zip(names, np.asarray(v).tolist()))
+    peak_tau = np.max(np.abs(tau), axis=0)
     return {
         "schema": "baxter-nash/metrics/1",
         "joints": names,
-        "config": handles.config.as_dict(),
-        "tracking_error_max_rad": dict(zip(names, np.max(np.abs(e1), axis=0).tolist())),
-        "tracking_error_rms_rad": dict(zip(names, np.sqrt(np.mean(e1**2, axis=0)).tolist())),
-        "final_error_rad": dict(zip(names, np.abs(e1[-1]).tolist())),
+        "config": h.config.as_dict(),
+        "tracking_error_max_rad": per_joint(np.max(np.abs(e1), axis=0)),
+        "tracking_error_rms_rad": per_joint(np.sqrt(np.mean(e1**2, axis=0))),
+        "final_error_rad": per_joint(np.abs(e1[-1])),
         "final_error_max_rad": float(np.max(np.abs(e1[-1]))),
-        "peak_torque_nm": dict(zip(names, np.max(np.abs(tau), axis=0).tolist())),
-        "effort_limit_nm": dict(zip(names, lim["effort"].tolist())),
-        "peak_torque_fraction_of_limit": float(np.max(np.max(np.abs(tau), axis=0)
-                                                      / lim["effort"])),
+        "peak_torque_nm": per_joint(peak_tau),
+        "effort_limit_nm": per_joint(lim["effort"]),
+        "peak_torque_fraction_of_limit": float(np.max(peak_tau / lim["effort"])),
         "control_energy_torque_n2m2s": trap(np.sum(tau**2, axis=1)),
-        "control_energy_players": [trap(np.sum(ui**2, axis=1)) for ui in u],
+        "control_energy_players": [trap(np.sum(ui**2, axis=1)) for ui in result.u],
         "cost_final": J[-1].tolist(),
         "cost_predicted_optimum": pred,
         "cost_relative_gap": [abs(a - b) / abs(b) if b else abs(a - b)
                               for a, b in zip(J[-1].tolist(), pred)],
-        "closed_loop_spectral_abscissa": (float(np.max(np.linalg.eigvals(Acl).real))
-                                          if Acl is not None else None),
+        "closed_loop_spectral_abscissa": (an.spectral_abscissa(sol.A_cl)
+                                          if isinstance(sol, an.NashSolution) else None),
         "time_saturated_s": trap(sat[:, 0]),
         "simulated_time_s": sim_time,
         "wall_time_s": wall,
@@ -119,17 +120,15 @@ def simulate(config: ScenarioConfig, meshcat=None, progress=None):
     wall = time.perf_counter() - wall0
     ctx = sim.get_context()
     logs = {k: lg.FindLog(ctx) for k, lg in h.loggers.items()}
-    t = logs["state"].sample_times()
+    data = {k: log.data().T for k, log in logs.items()}
     n = h.plant.num_velocities()
-    X = logs["state"].data().T
-    arrays = dict(t=t, e=logs["e"].data().T, tau=logs["tau"].data().T,
-                  u=[logs[f"u{i}"].data().T for i in range(h.game.N)], J=logs["J"].data().T,
-                  saturated=logs["saturated"].data().T)
-    metrics = compute_metrics(arrays, h, wall, float(ctx.get_time()))
-    return SimulationResult(config=config, t=t, q=X[:, :n], v=X[:, n:],
-                            q_des=logs["q_des"].data().T, e=arrays["e"], tau=arrays["tau"],
-                            u=arrays["u"], J=arrays["J"], saturated=arrays["saturated"],
-                            metrics=metrics, handles=h)
+    result = SimulationResult(
+        config=config, t=logs["state"].sample_times(), q=data["state"][:, :n],
+        v=data["state"][:, n:], q_des=data["q_des"], e=data["e"], tau=data["tau"],
+        u=[data[f"u{i}"] for i in range(h.game.N)], J=data["J"], saturated=data["saturated"],
+        metrics=None, handles=h)
+    result.metrics = compute_metrics(result, wall, float(ctx.get_time()))
+    return result
 
 
 def write_outputs(result: SimulationResult, out_dir):

@@ -19,7 +19,6 @@ import json
 import numpy as np
 from scipy.optimize import least_squares
 
-import analysis as an
 import models
 from analysis import stability as st
 from systems import SmoothJointTrajectory

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import shutil
 import sys
@@ -175,7 +174,7 @@ def cmd_solve(args):
         print(f"  {k}: {v}")
     if not args.game and (args.preset or "paper") == "paper":
         print("Departures from the paper:")
-        for line in presets.paper_departures():
+        for line in presets.paper_departures(solution=sol):
             print(f"  - {line}")
     if args.equilibria:
         found = an.find_equilibria(game)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
-from pydrake.multibody.plant import MultibodyPlant_
 from pydrake.multibody.tree import MultibodyForces_
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
@@ -64,12 +63,13 @@ def NashTorqueLaw_(T):
             output.SetFromVector(tau)
 
         def CalcSaturated(self, context, output):
+            # tau is clipped exactly at the limits, so saturated <=> |tau_k| = limit_k.
             if self.effort_limit is None:
                 output.SetFromVector([0.0])
                 return
-            tau = self._computed_torque(context)
-            over = any(abs(tau[k]) > self.effort_limit[k] for k in range(self.nv))
-            output.SetFromVector([1.0 if over else 0.0])
+            tau = self.tau.Eval(context)
+            at_limit = any(abs(tau[k]) >= self.effort_limit[k] for k in range(self.nv))
+            output.SetFromVector([1.0 if at_limit else 0.0])
 
     return Impl
 

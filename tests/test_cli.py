@@ -1,7 +1,6 @@
 """The command line: outputs, figures, and every error path (one line, exit status 2)."""
 
 import json
-from pathlib import Path
 
 import matplotlib.image as mpimg
 import numpy as np

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from pydrake.multibody.tree import MultibodyForces
 
 import analysis as an
 import diagrams
@@ -82,7 +81,6 @@ def test_final_error_and_torque_is_M_h(paper_run):
 
 
 def test_same_trajectories_as_drakes_inverse_dynamics_controller(paper_run):
-    from pydrake.systems.analysis import Simulator  # noqa: F401
     r = paper_run
     cfg = r.config
     K = sum(r.handles.solution.K)

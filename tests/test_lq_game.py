@@ -1,6 +1,5 @@
 """LQGame validation and the error system of eqs. (10)-(12)."""
 
-import warnings
 
 import numpy as np
 import pytest

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from pydrake.multibody.plant import MultibodyPlant
 
 import analysis as an
@@ -78,6 +79,17 @@ def test_alpha_is_the_one_the_analysis_chooses():
     by_alpha = {row[0]: row for row in choice.table}
     assert by_alpha[0.5][2] > 5.0 >= by_alpha[presets.ALPHA][2]
     assert all(row[3] < 1.0 for row in choice.table)
+    # The settling claim by matrix exponentials, independently of the table's sampling:
+    # from every joint 0.05 rad off at rest, |e1| stays under 1 % of that after 5 s for
+    # the chosen alpha, and not for the next smaller one on the grid.
+    def worst_after(alpha, t0=5.0):
+        sol = an.solve_nash_care(presets.default_game(alpha))
+        e1 = -0.05 * np.ones(7)
+        e0 = np.concatenate([e1, alpha * e1])
+        return max(np.max(np.abs((sla.expm(sol.A_cl * t) @ e0)[:7]))
+                   for t in np.linspace(t0, 3 * t0, 201))
+    assert worst_after(presets.ALPHA) <= 0.01 * 0.05
+    assert worst_after(0.5) > 0.01 * 0.05
 
 
 def test_preset_lookup_errors():

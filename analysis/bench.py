@@ -7,11 +7,11 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
-from . import presets
+from . import games, paper
 from .coupled_riccati import solve_nash_care
 
 
-def scaled_game(n_joints, n_players, alpha=presets.ALPHA):
+def scaled_game(n_joints, n_players, alpha=paper.ALPHA):
     """The default game's weights tiled over n_joints joints, for n_players players.
 
     Players beyond the second weight e1 like player 1 with a third of its weight and
@@ -22,15 +22,15 @@ def scaled_game(n_joints, n_players, alpha=presets.ALPHA):
     def big(Q14):
         blocks = [[tile(Q14[:7, :7]), tile(Q14[:7, 7:])], [tile(Q14[7:, :7]), tile(Q14[7:, 7:])]]
         return np.block(blocks)
-    Qs = [big(presets.default_Q()), big(presets.paper_L())]
+    Qs = [big(paper.default_Q()), big(paper.paper_L())]
     I = np.eye(n_joints)
     R = [[10 * I, I], [I, 7.5 * I]]
     for k in range(2, n_players):
-        Qs.append(big(presets.default_Q()) / 3.0)
+        Qs.append(big(paper.default_Q()) / 3.0)
         for row in R:
             row.append(0.5 * I)
         R.append([0.5 * I] * k + [5.0 * I])
-    return presets.game_from_weights(Qs[:n_players], [r[:n_players] for r in R[:n_players]],
+    return games.game_from_weights(Qs[:n_players], [r[:n_players] for r in R[:n_players]],
                                      alpha, n_joints=n_joints)
 
 

@@ -7,8 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .coupled_riccati import _policy_evaluation
 from .lq_game import LQGame
+from .lyapunov import policy_evaluation
+from .solution import accepted_tolerance
 
 
 def cost_matrices(game: LQGame, gains):
@@ -16,7 +17,7 @@ def cost_matrices(game: LQGame, gains):
 
     X_i solves A_cl' X_i + X_i A_cl + Q_i + sum_j K_j' R_ij K_j = 0.
     """
-    return _policy_evaluation(game, gains)
+    return policy_evaluation(game, gains)
 
 
 def game_cost(game: LQGame, gains, e0):
@@ -53,6 +54,8 @@ def best_response(game: LQGame, gains, i):
 class NashCertificate:
     residuals: list            # largest |entry| of each player's ARE residual
     relative_residual: float
+    residual_floor: float      # what rounding allows at P (LQGame.residual_floor)
+    tolerance: float           # max(tol, residual_floor): the residual must be within it
     stabilising: bool
     spectral_abscissa: float
     best_response_gap: list    # ||P_i - P_i^BR|| / ||P_i|| per player
@@ -63,10 +66,12 @@ class NashCertificate:
     @property
     def ok(self):
         return (self.stabilising and self.deviation_never_lower
+                and self.relative_residual <= self.tolerance
                 and max(self.best_response_gap) < 1e-6)
 
     def as_dict(self):
         return dict(residuals=self.residuals, relative_residual=self.relative_residual,
+                    residual_floor=self.residual_floor, tolerance=self.tolerance,
                     stabilising=self.stabilising, spectral_abscissa=self.spectral_abscissa,
                     best_response_gap=self.best_response_gap,
                     deviation_min_increase=self.deviation_min_increase,
@@ -74,10 +79,11 @@ class NashCertificate:
                     deviation_never_lower=self.deviation_never_lower, ok=self.ok)
 
 
-def certify_nash(game: LQGame, solution, n_trials=50, seed=0, scales=(1e-3, 1e-2, 1e-1)):
+def certify_nash(game: LQGame, solution, n_trials=50, seed=0, scales=(1e-3, 1e-2, 1e-1),
+                 tol=1e-12):
     """Independent evidence that `solution` is a stabilising feedback Nash equilibrium.
 
-    - residuals of the coupled AREs;
+    - residuals of the coupled AREs, within max(tol, the rounding floor at P);
     - stabilising: A_cl Hurwitz, with its spectral abscissa;
     - best-response gap: each P_i against the one-player CARE of player i's reply to the
       others' gains (a second, independent solver);
@@ -97,7 +103,7 @@ def certify_nash(game: LQGame, solution, n_trials=50, seed=0, scales=(1e-3, 1e-2
         except (np.linalg.LinAlgError, ValueError):
             gaps.append(float("inf"))
     rng = np.random.default_rng(seed)
-    tol = 1e-9 * max(1.0, max(np.max(np.abs(p)) for p in P))
+    lower_tol = 1e-9 * max(1.0, max(np.max(np.abs(p)) for p in P))
     mins, never_lower = [], True
     for i in range(game.N):
         worst = float("inf")
@@ -112,10 +118,12 @@ def certify_nash(game: LQGame, solution, n_trials=50, seed=0, scales=(1e-3, 1e-2
             lam = float(np.linalg.eigvalsh(X[i] - P[i])[0])
             worst = min(worst, lam)
         mins.append(worst)
-        if worst < -tol:
+        if worst < -lower_tol:
             never_lower = False
+    tolerance, floor = accepted_tolerance(game, P, tol)
     return NashCertificate(
         residuals=[float(np.max(np.abs(f))) for f in F],
-        relative_residual=game.relative_residual(P), stabilising=sa < 0,
+        relative_residual=game.relative_residual(P), residual_floor=floor,
+        tolerance=tolerance, stabilising=sa < 0,
         spectral_abscissa=sa, best_response_gap=gaps, deviation_min_increase=mins,
         deviation_trials=n_trials, deviation_never_lower=never_lower)

@@ -12,22 +12,29 @@ from __future__ import annotations
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
-from . import coupled_riccati as cr
+from .dre import dre_steady_state
 from .lq_game import LQGame
+from .lyapunov import team_start
+from .newton import newton
+from .solution import SolverAttemptError, accept_solution
 
 
-def _distinct(found, P, rel=1e-6):
-    scale = max(1.0, max(np.max(np.abs(p)) for p in P))
-    for s in found:
-        if max(np.max(np.abs(a - b)) for a, b in zip(s.P, P)) <= rel * scale:
-            return False
-    return True
+def same_equilibrium(a, b):
+    """Whether two solutions are one equilibrium, to what their residuals allow.
+
+    Newton converges only linearly to a multiple root, so two polishes of a double
+    root agree to about the square root of their residual, not to the residual.
+    """
+    scale = max(1.0, max(np.max(np.abs(p)) for p in a.P))
+    rel = max(1e-6, 100.0 * np.sqrt(max(a.residual, b.residual)))
+    return max(np.max(np.abs(x - y)) for x, y in zip(a.P, b.P)) <= rel * scale
 
 
 def _polish(game, P0, tol, label):
     try:
-        return cr._newton_solution(game, P0, tol, 60, label)
-    except (cr._Attempt, np.linalg.LinAlgError):
+        P, it = newton(game, P0, tol, 60, label)
+        return accept_solution(game, P, tol, it, label, label)
+    except (SolverAttemptError, np.linalg.LinAlgError):
         return None
 
 
@@ -52,13 +59,13 @@ def _scalar_two_player_candidates(game):
         return None
     cands = []
     for p1 in npoly.polyroots(res) if res.size > 1 else []:
-        if abs(p1.imag) > 1e-7 * max(1.0, abs(p1)):
+        if abs(p1.imag) > 1e-4 * max(1.0, abs(p1)):      # Newton polishes the rest
             continue
         p1 = p1.real
         coeffs = [npoly.polyval(p1, d0), npoly.polyval(p1, d1), npoly.polyval(p1, d2)]
         roots = npoly.polyroots(np.trim_zeros(np.array(coeffs), "b")) if abs(coeffs[2]) + abs(coeffs[1]) > 0 else []
         for p2 in roots:
-            if abs(p2.imag) > 1e-7 * max(1.0, abs(p2)):
+            if abs(p2.imag) > 1e-4 * max(1.0, abs(p2)):
                 continue
             cands.append((p1, p2.real))
     return cands
@@ -66,6 +73,9 @@ def _scalar_two_player_candidates(game):
 
 def find_equilibria(game: LQGame, n_starts=32, seed=0, tol=1e-12, try_dre=True):
     """Every distinct stabilising feedback Nash equilibrium found, as NashSolutions.
+
+    Numerically equal solutions are merged (`same_equilibrium`): a double root is one
+    equilibrium.
 
     Scalar two-player games: exact (all real roots of the resultant quartic, each
     polished by Newton and kept when stabilising). Otherwise a search: Newton's method
@@ -80,7 +90,7 @@ def find_equilibria(game: LQGame, n_starts=32, seed=0, tol=1e-12, try_dre=True):
     found = []
 
     def add(sol, how):
-        if sol is not None and _distinct(found, sol.P):
+        if sol is not None and not any(same_equilibrium(sol, s) for s in found):
             sol.method = how
             found.append(sol)
 
@@ -90,14 +100,14 @@ def find_equilibria(game: LQGame, n_starts=32, seed=0, tol=1e-12, try_dre=True):
             for p1, p2 in cands:
                 add(_polish(game, [np.array([[p1]]), np.array([[p2]])], tol, "exact"), "exact")
             return sorted(found, key=lambda s: s.spectral_abscissa)
-    X = cr.team_start(game)
+    X = team_start(game)
     if X is not None:
         add(_polish(game, X, tol, "team start"), "newton from team start")
     if try_dre:
         try:
-            P = cr._dre_steady(game, "dre")
+            P = dre_steady_state(game, "dre")
             add(_polish(game, P, tol, "dre"), "dre limit")
-        except cr._Attempt:
+        except SolverAttemptError:
             pass
     rng = np.random.default_rng(seed)
     scale = max(1.0, max(np.max(np.abs(x)) for x in X)) if X is not None else 1.0

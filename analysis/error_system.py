@@ -46,3 +46,17 @@ def error_system(alpha, n_joints=7):
     A = np.block([[-a, I], [-a @ a, a]])
     B = np.vstack([np.zeros((n_joints, n_joints)), I])
     return A, B
+
+
+def integral_error_system(alpha, n_joints=7):
+    """(A, B) of eqs. (10)-(12) augmented with z = integral of e1 (state [z; e1; e2]).
+
+    z' = e1, so A_z = [[0, [I, 0]], [0, A]] and B_z = [0; B]: a constant model error,
+    which enters e2' as a constant disturbance, is then rejected with no steady error.
+    """
+    A, B = error_system(alpha, n_joints)
+    n = n_joints
+    Az = np.zeros((3 * n, 3 * n))
+    Az[:n, n:2 * n] = np.eye(n)
+    Az[n:, n:] = A
+    return Az, np.vstack([np.zeros((n, n)), B])

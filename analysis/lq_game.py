@@ -7,8 +7,6 @@ e' = A e + sum_j B_j u_j  (spec eqs. (10), (13)-(14)).
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
-
 import numpy as np
 
 
@@ -54,6 +52,85 @@ def _min_eig(m):
     return float(np.linalg.eigvalsh(m)[0]) if m.size else 0.0
 
 
+def _frozen(m):
+    m = np.array(m, dtype=float)
+    m.flags.writeable = False
+    return m
+
+
+def _input_matrices(B, n):
+    if isinstance(B, np.ndarray) and B.ndim == 2:
+        raise GameSpecError("B: got one matrix; pass a list of N input matrices [B_1, ..., B_N]")
+    if isinstance(B, np.ndarray) and B.ndim == 3:
+        B = list(B)
+    if not isinstance(B, (list, tuple)) or len(B) == 0:
+        raise GameSpecError("B: must be a non-empty list of N input matrices [B_1, ..., B_N]")
+    Bs = []
+    for i, b in enumerate(B):
+        b = _as_matrix(f"B[{i}]", b)
+        if b.shape[0] != n:
+            raise GameSpecError(f"B[{i}]: has {b.shape[0]} rows but A is {n}x{n}; "
+                                f"B[{i}] must be ({n}, m_{i})")
+        Bs.append(b)
+    return Bs
+
+
+def _state_weights(Q, N, n):
+    if not isinstance(Q, (list, tuple)) or len(Q) != N:
+        got = len(Q) if isinstance(Q, (list, tuple)) else type(Q).__name__
+        raise GameSpecError(f"Q: expected a list of N = {N} state weights (one per "
+                            f"player), got {got}")
+    Qs = []
+    for i, q in enumerate(Q):
+        q = _as_matrix(f"Q[{i}]", q)
+        if q.shape != (n, n):
+            raise GameSpecError(f"Q[{i}]: shape {q.shape}, expected ({n}, {n})")
+        Qs.append(_check_symmetric(f"Q[{i}]", q))
+    return Qs
+
+
+def _input_weights(R, Bs):
+    N = len(Bs)
+    if (not isinstance(R, (list, tuple)) or len(R) != N
+            or any(not isinstance(r, (list, tuple)) or len(r) != N for r in R)):
+        raise GameSpecError(f"R: expected an {N} x {N} nested list, R[i][j] being "
+                            "player i's weight on u_j")
+    Rs = []
+    for i in range(N):
+        row = []
+        for j in range(N):
+            r = _as_matrix(f"R[{i}][{j}]", R[i][j])
+            m = Bs[j].shape[1]
+            if r.shape != (m, m):
+                raise GameSpecError(f"R[{i}][{j}]: shape {r.shape}, expected ({m}, {m}) "
+                                    f"to match u_{j} (B[{j}] has {m} columns)")
+            row.append(_check_symmetric(f"R[{i}][{j}]", r))
+        Rs.append(row)
+    for i in range(N):
+        lam = _min_eig(Rs[i][i])
+        if not lam > 0:
+            raise GameSpecError(
+                f"R[{i}][{i}]: must be positive definite (smallest eigenvalue "
+                f"{lam:.3g}); player index {i} needs a positive weight on its own input")
+    return Rs
+
+
+def _indefinite_weights(Qs, Rs):
+    """{name: smallest eigenvalue} of every Q_i and R_ij (j != i) that is indefinite."""
+    found = {}
+
+    def check(name, m):
+        lam = _min_eig(m)
+        if lam < -_SYM_TOL * max(1.0, np.max(np.abs(m))):
+            found[name] = lam
+    for i, q in enumerate(Qs):
+        check(f"Q[{i}]", q)
+        for j, r in enumerate(Rs[i]):
+            if j != i:
+                check(f"R[{i}][{j}]", r)
+    return found
+
+
 def uncontrollable_modes(A, B, tol=1e-9):
     """Eigenvalues of A with Re >= 0 that fail the PBH rank test for (A, B)."""
     n = A.shape[0]
@@ -68,7 +145,6 @@ def uncontrollable_modes(A, B, tol=1e-9):
     return bad
 
 
-@dataclass(frozen=True)
 class LQGame:
     """An N-player nonzero-sum LQ differential game, validated on construction.
 
@@ -76,75 +152,21 @@ class LQGame:
     R: N x N nested list, R[i][j] player i's weight on u_j, (m_j, m_j).
     allow_indefinite: accept indefinite Q_i and R_ij (j != i), as zero-sum games and
     the paper's own Q need; a warning then lists each indefinite matrix.
-    """
 
-    A: np.ndarray
-    B: list
-    Q: list
-    R: list
-    allow_indefinite: bool = False
-    indefinite: dict = field(default_factory=dict, compare=False)
+    The matrices are read-only after construction; two games are equal only when they
+    are the same object.
+    """
 
     def __init__(self, A, B, Q, R, allow_indefinite=False):
         A = _as_matrix("A", A)
         n = A.shape[0]
         if A.shape != (n, n):
             raise GameSpecError(f"A: shape {A.shape} is not square; A must be (n, n)")
-        if isinstance(B, np.ndarray) and B.ndim == 2:
-            raise GameSpecError("B: got one matrix; pass a list of N input matrices [B_1, ..., B_N]")
-        if isinstance(B, np.ndarray) and B.ndim == 3:
-            B = list(B)
-        if not isinstance(B, (list, tuple)) or len(B) == 0:
-            raise GameSpecError("B: must be a non-empty list of N input matrices [B_1, ..., B_N]")
-        N = len(B)
-        Bs = []
-        for i, b in enumerate(B):
-            b = _as_matrix(f"B[{i}]", b)
-            if b.shape[0] != n:
-                raise GameSpecError(f"B[{i}]: has {b.shape[0]} rows but A is {n}x{n}; "
-                                    f"B[{i}] must be ({n}, m_{i})")
-            Bs.append(b)
-        if not isinstance(Q, (list, tuple)) or len(Q) != N:
-            got = len(Q) if isinstance(Q, (list, tuple)) else type(Q).__name__
-            raise GameSpecError(f"Q: expected a list of N = {N} state weights (one per "
-                                f"player), got {got}")
-        Qs = []
-        for i, q in enumerate(Q):
-            q = _as_matrix(f"Q[{i}]", q)
-            if q.shape != (n, n):
-                raise GameSpecError(f"Q[{i}]: shape {q.shape}, expected ({n}, {n})")
-            Qs.append(_check_symmetric(f"Q[{i}]", q))
-        if (not isinstance(R, (list, tuple)) or len(R) != N
-                or any(not isinstance(r, (list, tuple)) or len(r) != N for r in R)):
-            raise GameSpecError(f"R: expected an {N} x {N} nested list, R[i][j] being "
-                                "player i's weight on u_j")
-        Rs = []
-        for i in range(N):
-            row = []
-            for j in range(N):
-                r = _as_matrix(f"R[{i}][{j}]", R[i][j])
-                m = Bs[j].shape[1]
-                if r.shape != (m, m):
-                    raise GameSpecError(f"R[{i}][{j}]: shape {r.shape}, expected ({m}, {m}) "
-                                        f"to match u_{j} (B[{j}] has {m} columns)")
-                row.append(_check_symmetric(f"R[{i}][{j}]", r))
-            Rs.append(row)
-        for i in range(N):
-            lam = _min_eig(Rs[i][i])
-            if not lam > 0:
-                raise GameSpecError(
-                    f"R[{i}][{i}]: must be positive definite (smallest eigenvalue "
-                    f"{lam:.3g}); player index {i} needs a positive weight on its own input")
-        indefinite = {}
-        for i in range(N):
-            lam = _min_eig(Qs[i])
-            if lam < -_SYM_TOL * max(1.0, np.max(np.abs(Qs[i]))):
-                indefinite[f"Q[{i}]"] = lam
-            for j in range(N):
-                if j != i:
-                    lam = _min_eig(Rs[i][j])
-                    if lam < -_SYM_TOL * max(1.0, np.max(np.abs(Rs[i][j]))):
-                        indefinite[f"R[{i}][{j}]"] = lam
+        Bs = _input_matrices(B, n)
+        N = len(Bs)
+        Qs = _state_weights(Q, N, n)
+        Rs = _input_weights(R, Bs)
+        indefinite = _indefinite_weights(Qs, Rs)
         if indefinite and not allow_indefinite:
             name, lam = next(iter(indefinite.items()))
             raise GameSpecError(
@@ -157,27 +179,28 @@ class LQGame:
                           + ", ".join(f"{k} has smallest eigenvalue {v:.4g}"
                                       for k, v in indefinite.items()),
                           IndefiniteWeightWarning, stacklevel=2)
-        Ball = np.hstack(Bs)
-        bad = uncontrollable_modes(A, Ball)
+        bad = uncontrollable_modes(A, np.hstack(Bs))
         if bad:
             raise GameSpecError(
                 "(A, [B_1 ... B_N]): not stabilisable; the modes "
                 + ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in bad)
                 + " cannot be moved by any player; add input directions or change A")
-        object.__setattr__(self, "A", A)
-        object.__setattr__(self, "B", Bs)
-        object.__setattr__(self, "Q", Qs)
-        object.__setattr__(self, "R", Rs)
-        object.__setattr__(self, "allow_indefinite", bool(allow_indefinite))
-        object.__setattr__(self, "indefinite", indefinite)
-        object.__setattr__(self, "_qscale",
-                           max(float(np.max(np.abs(q))) for q in Qs) or 1.0)
-        Rinv = [np.linalg.inv(Rs[j][j]) for j in range(N)]
-        object.__setattr__(self, "_Rinv", Rinv)
-        object.__setattr__(self, "_S", np.array([Bs[j] @ Rinv[j] @ Bs[j].T for j in range(N)]))
-        object.__setattr__(self, "_Sij", np.array([[Bs[j] @ Rinv[j] @ Rs[i][j] @ Rinv[j] @ Bs[j].T
-                                                     for j in range(N)] for i in range(N)]))
-        object.__setattr__(self, "_Q_stack", np.array(Qs))
+        self.A = _frozen(A)
+        self.B = [_frozen(b) for b in Bs]
+        self.Q = [_frozen(q) for q in Qs]
+        self.R = [[_frozen(r) for r in row] for row in Rs]
+        self.allow_indefinite = bool(allow_indefinite)
+        self.indefinite = dict(indefinite)
+        self._qscale = max(float(np.max(np.abs(q))) for q in Qs) or 1.0
+        self._Rinv = [np.linalg.inv(Rs[j][j]) for j in range(N)]
+        self._S = _frozen(np.array([Bs[j] @ self._Rinv[j] @ Bs[j].T for j in range(N)]))
+        self._Sij = _frozen(np.array([[Bs[j] @ self._Rinv[j] @ Rs[i][j] @ self._Rinv[j] @ Bs[j].T
+                                       for j in range(N)] for i in range(N)]))
+        self._Q_stack = _frozen(np.array(Qs))
+
+    def __repr__(self):
+        return (f"LQGame(n={self.n}, N={self.N}, inputs={[b.shape[1] for b in self.B]}"
+                + (", allow_indefinite=True" if self.allow_indefinite else "") + ")")
 
     @property
     def n(self):
@@ -226,3 +249,18 @@ class LQGame:
 
     def relative_residual_of(self, F):
         return float(np.max(np.abs(F))) / self._qscale
+
+    def residual_floor(self, P):
+        """The relative residual that rounding alone leaves at P.
+
+        Forming F_i in floating point errs by about n eps times the magnitudes of its
+        terms, |A_cl|'|P_i| + |P_i||A_cl| + |Q_i| + sum_j |P_j||S_ij||P_j|, so no
+        iteration can certify a smaller relative residual than this on an
+        ill-conditioned game.
+        """
+        P = np.asarray(P, dtype=float)
+        aP = np.abs(P)
+        G = np.abs(self.closed_loop_of(P)).T @ aP
+        mag = (G + G.transpose(0, 2, 1) + np.abs(self._Q_stack)
+               + (aP[None] @ np.abs(self._Sij) @ aP[None]).sum(1))
+        return self.n * np.finfo(float).eps * float(np.max(mag)) / self._qscale

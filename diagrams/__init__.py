@@ -1,12 +1,20 @@
-"""The scenario: config, the closed-loop builder and the simulation."""
+"""The scenario, the one closed-loop builder with its two slots, and what runs it.
 
-from .config import ConfigError, GameWeights, ModelConfig, ScenarioConfig, load_config
-from .pick_and_place import (Handles, build_idc_reference, build_pick_and_place,
-                             initial_state, make_arm_plant, solve_game)
-from .simulate import SimulationResult, make_simulator, simulate, write_outputs
+Modules: `scenario` (the YAML scenario), `controllers` (the controller slot), `hardware`
+and `twin` (the hardware slot), `world`, `task` (the planned pick-and-place),
+`closed_loop` (`build_closed_loop`), `simulate`, `metrics`, `outputs`, `departures`,
+`equilibrium` and `stability_report`, `figures`, `replay`, `cli` (the console entry point).
+"""
+
+from .closed_loop import ClosedLoop, build_closed_loop, initial_state
+from .controllers import GameWeights, InverseDynamicsPD, Nash
+from .hardware import Hardware
+from .scenario import ArmModel, Scenario, dump_scenario, load_scenario
+from .simulate import RunStatus, SimulationResult, make_simulator, run_loop, simulate
 from .task import Plan, PlanningError, plan_pick_and_place
+from .yaml_schema import ConfigError
 
-__all__ = ["ConfigError", "GameWeights", "ModelConfig", "ScenarioConfig", "load_config", "Handles",
-           "build_idc_reference", "build_pick_and_place", "initial_state", "make_arm_plant",
-           "solve_game", "SimulationResult", "make_simulator", "simulate", "write_outputs",
-           "Plan", "PlanningError", "plan_pick_and_place"]
+__all__ = ["ClosedLoop", "build_closed_loop", "initial_state", "GameWeights",
+           "InverseDynamicsPD", "Nash", "Hardware", "ArmModel", "Scenario", "dump_scenario",
+           "load_scenario", "RunStatus", "SimulationResult", "make_simulator", "run_loop",
+           "simulate", "Plan", "PlanningError", "plan_pick_and_place", "ConfigError"]

@@ -9,6 +9,7 @@ and stays on the place marker after release.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import (Box, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
@@ -32,7 +33,7 @@ def _ghost_urdf():
     Its cylinders are a little wider than the arm's, so that while the arm tracks well
     the ghost shows as a sheath around it instead of flickering through its surface.
     """
-    tree = ET.parse(models.MODELS_DIR / "baxter_left_arm.urdf")
+    tree = ET.parse(models.model_file(models.ARM.url))
     root = tree.getroot()
     for link in root.iter("link"):
         for visual in list(link.findall("visual")):
@@ -50,12 +51,20 @@ def _ghost_urdf():
     return ET.tostring(root, encoding="unicode")
 
 
+@dataclass
+class Visualization:
+    meshcat: Meshcat
+    robot_visualizer: MeshcatVisualizer
+    ghost_visualizer: MeshcatVisualizer
+    ghost_plant: MultibodyPlant
+
+
 def start_meshcat():
     """A Meshcat server on localhost (Drake picks a free port from 7000)."""
     return Meshcat()
 
 
-def add_visualization(builder, scene_graph, meshcat, desired):
+def add_visualization(builder, scene_graph, meshcat, q_desired):
     """Visualisers for the arm and scene, and for the ghost arm at q_des."""
     period = 1.0 / REPLAY_FPS
     robot = MeshcatVisualizer.AddToBuilder(
@@ -67,31 +76,29 @@ def add_visualization(builder, scene_graph, meshcat, desired):
     Parser(ghost_plant).AddModelsFromString(_ghost_urdf(), "urdf")
     ghost_plant.Finalize()
     to_pose = builder.AddNamedSystem("ghost_pose", MultibodyPositionToGeometryPose(ghost_plant))
-    builder.Connect(desired.q_desired, to_pose.get_input_port())
+    builder.Connect(q_desired, to_pose.get_input_port())
     builder.Connect(to_pose.get_output_port(),
                     ghost_sg.get_source_pose_port(ghost_plant.get_source_id()))
     ghost = MeshcatVisualizer.AddToBuilder(
         builder, ghost_sg, meshcat, MeshcatVisualizerParams(
             publish_period=period, prefix="ghost", default_color=GHOST_COLOR))
-    return dict(meshcat=meshcat, robot_visualizer=robot, ghost_visualizer=ghost,
-                ghost_plant=ghost_plant)
+    return Visualization(meshcat, robot, ghost, ghost_plant)
 
 
-def start_recording(handles):
-    meshcat = handles.extra["meshcat"]
-    meshcat.StartRecording(frames_per_second=REPLAY_FPS,
-                           set_visualizations_while_recording=False)
+def start_recording(visualization):
+    visualization.meshcat.StartRecording(frames_per_second=REPLAY_FPS,
+                                         set_visualizations_while_recording=False)
 
 
-def finish_replay(handles, result, path):
+def finish_replay(loop, result, path):
     """Record the block's motion, stop recording and write the static HTML to `path`."""
-    meshcat = handles.extra["meshcat"]
-    plan = handles.plan
+    meshcat = loop.visualization.meshcat
+    plan = loop.plan
     meshcat.SetObject(BLOCK_PATH, Box(*(3 * [scene.BLOCK_SIZE])), Rgba(0.95, 0.75, 0.1, 1.0))
     meshcat.SetProperty("/drake/robot/pick_and_place_scene/block", "visible", False)
     if plan is not None:
         from .task import block_pose
-        plant = handles.plant
+        plant = loop.plant
         ctx = plant.CreateDefaultContext()
         for t in np.arange(0.0, result.t[-1] + 1e-9, 1.0 / REPLAY_FPS):
             k = int(np.argmin(np.abs(result.t - t)))

@@ -1,140 +1,175 @@
-"""Run the closed loop and summarise it: time series and metrics.json (schema in README)."""
+"""Run a closed loop: Drake's Simulator with the scenario's SimulatorConfig, a monitor
+that stops a run leaving the joint limits or diverging, and the logs as arrays."""
 
 from __future__ import annotations
 
-import json
 import time
+import typing
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import EventStatus
 
-import analysis as an
 import models
+from analysis import running_costs
 
-from .config import ScenarioConfig
-from .pick_and_place import build_pick_and_place
+from .closed_loop import ClosedLoop, build_closed_loop
+from .scenario import Scenario
+
+LIMIT_MARGIN_RAD = 1e-3     # a joint this far past its limit has left it
+DIVERGED_SPEED = 10.0       # |v| above this many times the velocity limit: diverged
+
+
+@dataclass
+class RunStatus:
+    """How a run ended: "ok", "left_joint_limits" or "diverged" (when, which joint)."""
+
+    status: str = "ok"
+    time_s: typing.Optional[float] = None
+    joint: typing.Optional[str] = None
+    detail: str = ""
+
+    @property
+    def ok(self):
+        return self.status == "ok"
+
+    def as_dict(self):
+        return dict(status=self.status, time_s=self.time_s, joint=self.joint, detail=self.detail)
 
 
 @dataclass
 class SimulationResult:
-    config: ScenarioConfig
+    """The logged run. q, v: the simulated arm; q_des, v_des: the desired trajectory at
+    the same times; series: every other logged quantity by name (tau, e, u1..uN,
+    tau_demanded, tau_applied, ...); J: the players' running costs (game controllers)."""
+
+    scenario: Scenario
     t: np.ndarray
     q: np.ndarray
     v: np.ndarray
     q_des: np.ndarray
-    e: np.ndarray
-    tau: np.ndarray
-    u: list
-    J: np.ndarray
-    saturated: np.ndarray
-    metrics: dict
-    handles: object = field(repr=False, default=None)
+    v_des: np.ndarray
+    series: dict
+    status: RunStatus
+    wall_time_s: float
+    loop: ClosedLoop = field(repr=False)
+    J: typing.Optional[np.ndarray] = None
+    metrics: dict = field(default_factory=dict)
+
+    @property
+    def e1(self):
+        """The true tracking error q_des - q (eq. (2))."""
+        return self.q_des - self.q
+
+    @property
+    def tau(self):
+        return self.series["tau"]
+
+    @property
+    def u(self):
+        return [self.series[f"u{i + 1}"] for i in range(self.n_players)]
+
+    @property
+    def n_players(self):
+        game = self.loop.controller.game
+        return game.game.N if game is not None else 0
 
     def timeseries(self):
-        d = dict(t=self.t, q=self.q, v=self.v, q_des=self.q_des, e=self.e, tau=self.tau,
-                 J=self.J, saturated=self.saturated)
-        for i, u in enumerate(self.u):
-            d[f"u{i + 1}"] = u
+        d = dict(t=self.t, q=self.q, v=self.v, q_des=self.q_des, v_des=self.v_des, **self.series)
+        if self.J is not None:
+            d["J"] = self.J
         return d
 
 
-FIXED_STEP = ("runge_kutta2", "semi_explicit_euler")
-
-
-def make_simulator(diagram, config, x0, plant):
-    sim = Simulator(diagram)
+def make_simulator(loop: ClosedLoop, x0=None):
+    """A Simulator of the loop from x0 (default: the scenario's initial state)."""
+    sim = Simulator(loop.diagram)
+    ApplySimulatorConfig(loop.scenario.simulator_config, sim)
     ctx = sim.get_mutable_context()
-    plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(ctx), x0)
-    integrator = ResetIntegratorFromFlags(sim, config.integrator, config.max_step)
-    if config.integrator not in FIXED_STEP:
-        integrator.set_target_accuracy(config.accuracy)
-    sim.Initialize()
+    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(ctx),
+                                         loop.x0 if x0 is None else x0)
     return sim
 
 
-def _predicted_values(handles):
-    e0 = handles.e0
-    sol = handles.solution
-    P = sol.P if isinstance(sol, an.NashSolution) else sol.P(0.0)
-    return [0.5 * float(e0 @ p @ e0) for p in P]
+def _monitor(loop, status):
+    """A Simulator monitor that ends the run when the arm leaves its limits or diverges."""
+    lim = loop.limits
+    lower, upper = lim["lower"] - LIMIT_MARGIN_RAD, lim["upper"] + LIMIT_MARGIN_RAD
+    speed = DIVERGED_SPEED * lim["velocity"]
+    n = loop.n
+    names = models.ARM.short_names
+
+    def monitor(root):
+        x = loop.plant.GetPositionsAndVelocities(loop.plant.GetMyContextFromRoot(root), loop.arm)
+        q, v = x[:n], x[n:]
+        if not np.all(np.isfinite(x)) or np.any(np.abs(v) > speed):
+            k = int(np.argmax(~np.isfinite(v) | (np.abs(v) > speed)))
+            status.__init__("diverged", float(root.get_time()), names[k],
+                            f"joint speed {v[k]:.3g} rad/s, over {DIVERGED_SPEED:g} times "
+                            "its limit")
+            return EventStatus.ReachedTermination(None, status.detail)
+        out = (q < lower) | (q > upper)
+        if np.any(out):
+            k = int(np.argmax(out))
+            status.__init__("left_joint_limits", float(root.get_time()), names[k],
+                            f"{names[k]} at {q[k]:.4f} rad, limits [{lim['lower'][k]:.4f}, "
+                            f"{lim['upper'][k]:.4f}]")
+            return EventStatus.ReachedTermination(None, status.detail)
+        return EventStatus.DidNothing()
+    return monitor
 
 
-def compute_metrics(result, wall, sim_time):
-    """The metrics.json dictionary of a run (schema baxter-nash/metrics/1, see README)."""
-    h = result.handles
-    t, tau, J, sat = result.t, result.tau, result.J, result.saturated
-    e1 = result.e[:, :h.plant.num_velocities()]
-    lim = models.arm_limits(h.plant, h.arm)
-    dt = np.diff(t)
-    trap = lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * dt))
-    sol = h.solution
-    pred = _predicted_values(h)
-    names = list(models.SHORT_NAMES)
-    per_joint = lambda v: dict(zip(names, np.asarray(v).tolist()))
-    peak_tau = np.max(np.abs(tau), axis=0)
-    return {
-        "schema": "baxter-nash/metrics/1",
-        "joints": names,
-        "config": h.config.as_dict(),
-        "tracking_error_max_rad": per_joint(np.max(np.abs(e1), axis=0)),
-        "tracking_error_rms_rad": per_joint(np.sqrt(np.mean(e1**2, axis=0))),
-        "final_error_rad": per_joint(np.abs(e1[-1])),
-        "final_error_max_rad": float(np.max(np.abs(e1[-1]))),
-        "peak_torque_nm": per_joint(peak_tau),
-        "effort_limit_nm": per_joint(lim["effort"]),
-        "peak_torque_fraction_of_limit": float(np.max(peak_tau / lim["effort"])),
-        "control_energy_torque_n2m2s": trap(np.sum(tau**2, axis=1)),
-        "control_energy_players": [trap(np.sum(ui**2, axis=1)) for ui in result.u],
-        "cost_final": J[-1].tolist(),
-        "cost_predicted_optimum": pred,
-        "cost_relative_gap": [abs(a - b) / abs(b) if b else abs(a - b)
-                              for a, b in zip(J[-1].tolist(), pred)],
-        "closed_loop_spectral_abscissa": (an.spectral_abscissa(sol.A_cl)
-                                          if isinstance(sol, an.NashSolution) else None),
-        "time_saturated_s": trap(sat[:, 0]),
-        "simulated_time_s": sim_time,
-        "wall_time_s": wall,
-        "real_time_factor": sim_time / wall if wall > 0 else None,
-    }
-
-
-def simulate(config: ScenarioConfig, meshcat=None, progress=None):
-    """Build and run the scenario; returns a SimulationResult with metrics.
-
-    progress: optional callable(t, duration) called about every simulated second.
-    """
-    config.validate()
-    diagram, h = build_pick_and_place(config, meshcat=meshcat)
-    sim = make_simulator(diagram, config, h.x0, h.plant)
-    if meshcat is not None:
-        from .replay import start_recording
-        start_recording(h)
-    wall0 = time.perf_counter()
+def _advance(sim, duration, progress):
     if progress is None:
-        sim.AdvanceTo(config.duration)
-    else:
-        for t in np.append(np.arange(1.0, config.duration, 1.0), config.duration):
-            sim.AdvanceTo(float(t))
-            progress(float(t), config.duration)
-    wall = time.perf_counter() - wall0
-    ctx = sim.get_context()
-    logs = {k: lg.FindLog(ctx) for k, lg in h.loggers.items()}
-    data = {k: log.data().T for k, log in logs.items()}
-    n = h.plant.num_velocities()
-    result = SimulationResult(
-        config=config, t=logs["state"].sample_times(), q=data["state"][:, :n],
-        v=data["state"][:, n:], q_des=data["q_des"], e=data["e"], tau=data["tau"],
-        u=[data[f"u{i}"] for i in range(h.game.N)], J=data["J"], saturated=data["saturated"],
-        metrics=None, handles=h)
-    result.metrics = compute_metrics(result, wall, float(ctx.get_time()))
+        return sim.AdvanceTo(duration)
+    for t in np.append(np.arange(1.0, duration, 1.0), duration):
+        result = sim.AdvanceTo(float(t))
+        progress(float(t), duration)
+        if result.reason() != result.ReturnReason.kReachedBoundaryTime:
+            return result
     return result
 
 
-def write_outputs(result: SimulationResult, out_dir):
-    """metrics.json and timeseries.npz into out_dir (which must exist)."""
-    from pathlib import Path
-    out = Path(out_dir)
-    (out / "metrics.json").write_text(json.dumps(result.metrics, indent=2) + "\n")
-    np.savez_compressed(out / "timeseries.npz", **result.timeseries())
-    return [out / "metrics.json", out / "timeseries.npz"]
+def _logged(loop, ctx):
+    logs = {name: lg.FindLog(ctx) for name, lg in loop.loggers.items()}
+    t = logs["state"].sample_times()
+    return t, {name: log.data().T for name, log in logs.items()}
+
+
+def run_loop(loop: ClosedLoop, progress=None):
+    """Simulate a built loop for its scenario's duration; the SimulationResult (metrics
+    not yet computed, see diagrams.metrics)."""
+    sim = make_simulator(loop)
+    status = RunStatus()
+    sim.set_monitor(_monitor(loop, status))
+    if loop.visualization is not None:
+        from .replay import start_recording
+        start_recording(loop.visualization)
+    sim.Initialize()
+    wall0 = time.perf_counter()
+    _advance(sim, loop.scenario.duration, progress)
+    wall = time.perf_counter() - wall0
+    t, data = _logged(loop, sim.get_context())
+    n = loop.n
+    state = data.pop("state")
+    desired = np.array([np.concatenate(loop.trajectory.eval(tk)[:2]) for tk in t])
+    result = SimulationResult(scenario=loop.scenario, t=t, q=state[:, :n], v=state[:, n:],
+                              q_des=desired[:, :n], v_des=desired[:, n:], series=data,
+                              status=status, wall_time_s=wall, loop=loop)
+    game = loop.controller.game
+    if game is not None and len(t) >= 3:
+        result.J = running_costs(t, game.game.Q, game.game.R, data["e"], result.u)
+    return result
+
+
+def simulate(scenario: Scenario, meshcat=None, progress=None):
+    """Build and run the scenario; returns a SimulationResult with its metrics.
+
+    progress: optional callable(t, duration) called about every simulated second.
+    """
+    from .metrics import compute_metrics
+    loop = build_closed_loop(scenario, meshcat=meshcat)
+    result = run_loop(loop, progress)
+    result.metrics = compute_metrics(result)
+    return result

@@ -21,7 +21,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 import models
 from models import generate as scene
-from systems.desired_trajectory import SmoothJointTrajectory
+from systems import SmoothJointTrajectory
 
 BLOCK_HALF = scene.BLOCK_SIZE / 2
 BLOCK_Z = scene.TABLE_TOP_Z + BLOCK_HALF
@@ -69,7 +69,7 @@ def _scene_plant():
 def _solve_ik(plant, context, target, q_prev, lower, upper):
     ik = InverseKinematics(plant, context, with_joint_limits=False)
     q = ik.q()
-    gripper = plant.GetFrameByName(models.GRIPPER_FRAME)
+    gripper = plant.GetFrameByName(models.ARM.gripper_frame)
     p = np.asarray(target)
     ik.AddPositionConstraint(gripper, np.zeros(3), plant.world_frame(),
                              p - TARGET_TOL, p + TARGET_TOL)
@@ -98,13 +98,13 @@ def plan_pick_and_place(duration=20.0, check_dt=0.01):
     ctx = plant.GetMyMutableContextFromRoot(root)
     lim = models.arm_limits(plant, arm)
     lower, upper = lim["lower"] + LIMIT_MARGIN, lim["upper"] - LIMIT_MARGIN
-    qs = [models.HOME_Q.copy()]
+    qs = [models.ARM.home]
     for _, p in TARGETS:
         qs.append(_solve_ik(plant, ctx, p, qs[-1], lower, upper))
     traj = SmoothJointTrajectory.through(np.array(qs).T, lim["velocity"], duration)
     names = ("home",) + tuple(n for n, _ in TARGETS)
     targets = np.array([p for _, p in TARGETS])
-    gripper = plant.GetFrameByName(models.GRIPPER_FRAME)
+    gripper = plant.GetFrameByName(models.ARM.gripper_frame)
 
     errs = []
     for k, t in enumerate(traj.times[1:], start=1):
@@ -147,7 +147,7 @@ def block_pose(plan, plant, context, t, q):
     start = RigidTransform([scene.BLOCK_XY[0], scene.BLOCK_XY[1], BLOCK_Z])
     if t < plan.grasp_time:
         return start
-    gripper = plant.GetFrameByName(models.GRIPPER_FRAME)
+    gripper = plant.GetFrameByName(models.ARM.gripper_frame)
     if t > plan.release_time:
         q = plan.trajectory.eval(plan.release_time)[0]
     plant.SetPositions(context, q)

@@ -1,86 +1,175 @@
-"""Baxter's left arm and the pick-and-place scene as Drake models, and their loader."""
+"""Baxter's left arm and the pick-and-place scene as Drake models, and their loader.
+
+`ARM` describes the arm once (model URL, joint names, the paper's short names, home
+posture, frames); everything else reads the number of joints and the limits from the
+plant. The model files are generated from `baxter_left_arm.toml` by `models.generate`.
+"""
 
 from __future__ import annotations
 
+import tomllib
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 MODELS_DIR = Path(__file__).resolve().parent
 PACKAGE_NAME = "baxter_nash_models"
-ARM_URL = f"package://{PACKAGE_NAME}/baxter_left_arm.urdf"
+PACKAGE_XML = MODELS_DIR / "package.xml"
 SCENE_URL = f"package://{PACKAGE_NAME}/pick_and_place_scene.sdf"
-
-JOINT_NAMES = ("left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2")
-SHORT_NAMES = ("S0", "S1", "E0", "E1", "W0", "W1", "W2")
-GRIPPER_FRAME = "left_gripper"
-HAND_FRAME = "left_hand"
-# A relaxed posture above the table (Baxter's usual "neutral" arm pose).
-HOME_Q = np.array([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0])
 
 
 class ModelFileError(RuntimeError):
     """A model file is missing or cannot be parsed; the message names the file."""
 
 
-def _resolve(file, url):
-    if file is None:
-        return MODELS_DIR / url.split("/", 3)[3]
-    return Path(file)
+@dataclass(frozen=True)
+class ArmDescription:
+    """What the rest of the project needs to know about an arm model, in one place."""
+
+    url: str                 # package:// URL of the URDF
+    joint_names: tuple       # the model's joint names, in order
+    short_names: tuple       # the paper's names of the same joints
+    home_q: tuple            # a relaxed posture, rad
+    gripper_frame: str       # tool centre point, the task's targets
+    hand_frame: str
+    link_names: tuple        # the links that carry mass
+
+    @property
+    def n_joints(self):
+        return len(self.joint_names)
+
+    @property
+    def home(self):
+        return np.array(self.home_q)
 
 
-def _scaled_inertia_urdf(path, mass_scale):
-    """The URDF text with every link's mass and inertia multiplied by mass_scale."""
-    tree = ET.parse(path)
-    for inertial in tree.getroot().iter("inertial"):
-        m = inertial.find("mass")
-        m.set("value", repr(float(m.get("value")) * mass_scale))
-        inertia = inertial.find("inertia")
-        for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
-            inertia.set(key, repr(float(inertia.get(key)) * mass_scale))
-    return ET.tostring(tree.getroot(), encoding="unicode")
+def _baxter_left_arm():
+    with open(MODELS_DIR / "baxter_left_arm.toml", "rb") as f:
+        table = tomllib.load(f)
+    return ArmDescription(
+        url=f"package://{PACKAGE_NAME}/baxter_left_arm.urdf",
+        joint_names=tuple(j["urdf_name"] for j in table["joint"]),
+        short_names=tuple(j["name"] for j in table["joint"]),
+        # Baxter's usual "neutral" arm pose, above the table.
+        home_q=(0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0),
+        gripper_frame="left_gripper", hand_frame="left_hand",
+        link_names=tuple(link["name"] for link in table["link"]))
 
 
-def _add(plant, file, url, what, mass_scale=1.0):
-    from pydrake.multibody.parsing import Parser
+ARM = _baxter_left_arm()
 
-    if not (np.isfinite(mass_scale) and mass_scale > 0):
-        raise ValueError(f"mass_scale: must be a positive number, got {mass_scale}")
-    path = _resolve(file, url)
+
+@dataclass(frozen=True)
+class LinkChange:
+    """How one link of the true arm departs from the model: mass and rotational inertia
+    scaled, centre of mass moved (m, in the link frame)."""
+
+    mass_factor: float = 1.0
+    inertia_factor: float = 1.0
+    com_offset: tuple = (0.0, 0.0, 0.0)
+
+
+def model_file(url):
+    """The file behind a package://baxter_nash_models/... or file:// URL."""
+    if url.startswith("file://"):
+        return Path(url[len("file://"):])
+    return MODELS_DIR / url.split("/", 3)[3]
+
+
+def _checked(path, what):
     if not path.is_file():
         raise ModelFileError(f"{what} model file not found: {path} (regenerate it with "
                              "`python scripts/generate_models.py`, or pass an existing file)")
     try:
-        ET.parse(path)
+        return ET.parse(path)
     except ET.ParseError as exc:
         raise ModelFileError(f"{what} model file {path} is corrupt: {exc}") from None
+
+
+def changed_inertia_urdf(tree, mass_scale=1.0, link_changes=None):
+    """The URDF text with every link's mass and inertia times mass_scale, and each link
+    in `link_changes` ({name: LinkChange}) changed as well."""
+    link_changes = link_changes or {}
+    for link in tree.getroot().iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        change = link_changes.get(link.get("name"), LinkChange())
+        m = inertial.find("mass")
+        m.set("value", repr(float(m.get("value")) * mass_scale * change.mass_factor))
+        inertia = inertial.find("inertia")
+        for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+            inertia.set(key, repr(float(inertia.get(key)) * mass_scale * change.inertia_factor))
+        origin = inertial.find("origin")
+        xyz = np.array([float(x) for x in origin.get("xyz").split()]) + change.com_offset
+        origin.set("xyz", " ".join(repr(float(x)) for x in xyz))
+    return ET.tostring(tree.getroot(), encoding="unicode")
+
+
+def _parser(plant):
+    from pydrake.multibody.parsing import Parser
+
     parser = Parser(plant)
-    parser.package_map().AddPackageXml(str(MODELS_DIR / "package.xml"))
-    try:
-        if mass_scale != 1.0:
-            instances = parser.AddModelsFromString(_scaled_inertia_urdf(path, mass_scale),
-                                                   path.suffix.lstrip("."))
-        elif file is None:
-            instances = parser.AddModels(url=url)
-        else:
-            instances = parser.AddModels(file_name=str(path))
-    except RuntimeError as exc:
-        raise ModelFileError(f"{what} model file {path} could not be loaded: "
-                             f"{str(exc).splitlines()[0]}") from None
-    return instances[0]
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    return parser
 
 
-def add_baxter_arm(plant, file=None, mass_scale=1.0, payload_kg=0.0):
+def add_baxter_arm(plant, mass_scale=1.0, payload_kg=0.0, link_changes=None, arm=ARM):
     """Add the left arm (welded to the world at its mount) to `plant`; its model instance.
 
     mass_scale multiplies every link's mass and inertia (a deliberately wrong model);
-    payload_kg welds a solid sphere of that mass (radius 3 cm) at the gripper point.
+    link_changes ({link name: LinkChange}) perturbs single links; payload_kg welds a
+    solid sphere of that mass (radius 3 cm) at the gripper point.
     """
-    instance = _add(plant, file, ARM_URL, "arm", mass_scale)
+    if not (np.isfinite(mass_scale) and mass_scale > 0):
+        raise ValueError(f"mass_scale: must be a positive number, got {mass_scale}")
+    unknown = set(link_changes or {}) - set(arm.link_names)
+    if unknown:
+        raise ValueError(f"link_changes: unknown links {sorted(unknown)}; the arm's links are "
+                         f"{', '.join(arm.link_names)}")
+    path = model_file(arm.url)
+    tree = _checked(path, "arm")
+    parser = _parser(plant)
+    try:
+        if mass_scale != 1.0 or link_changes:
+            text = changed_inertia_urdf(tree, mass_scale, link_changes)
+            instances = parser.AddModelsFromString(text, "urdf")
+        else:
+            instances = parser.AddModels(url=arm.url)
+    except RuntimeError as exc:
+        raise ModelFileError(f"arm model file {path} could not be loaded: "
+                             f"{str(exc).splitlines()[0]}") from None
+    instance = instances[0]
     if payload_kg:
-        add_payload(plant, instance, payload_kg)
+        add_payload(plant, instance, payload_kg, arm.gripper_frame)
     return instance
+
+
+def add_payload(plant, instance, mass, frame_name=ARM.gripper_frame, radius=0.03):
+    """Weld a solid sphere of `mass` kg, centred at the gripper point, to the hand."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.tree import SpatialInertia
+
+    if not (np.isfinite(mass) and mass > 0):
+        raise ValueError(f"payload_kg: must be a positive mass in kg, got {mass}")
+    body = plant.AddRigidBody("payload", instance,
+                              SpatialInertia.SolidSphereWithMass(mass, radius))
+    plant.WeldFrames(plant.GetFrameByName(frame_name, instance), body.body_frame(),
+                     RigidTransform())
+    return body
+
+
+def add_pick_and_place_scene(plant, url=SCENE_URL):
+    """Add the table, block, place marker and obstacle (all welded) to `plant`."""
+    path = model_file(url)
+    _checked(path, "scene")
+    try:
+        return _parser(plant).AddModels(url=url)[0]
+    except RuntimeError as exc:
+        raise ModelFileError(f"scene model file {path} could not be loaded: "
+                             f"{str(exc).splitlines()[0]}") from None
 
 
 def add_arm_and_scene(builder, mass_scale=1.0, payload_kg=0.0, time_step=0.0):
@@ -97,39 +186,20 @@ def add_arm_and_scene(builder, mass_scale=1.0, payload_kg=0.0, time_step=0.0):
     return plant, scene_graph, arm, scene
 
 
-def add_payload(plant, instance, mass, radius=0.03):
-    """Weld a solid sphere of `mass` kg, centred at the gripper point, to the hand."""
-    from pydrake.math import RigidTransform
-    from pydrake.multibody.tree import SpatialInertia
-
-    if not (np.isfinite(mass) and mass > 0):
-        raise ValueError(f"payload_kg: must be a positive mass in kg, got {mass}")
-    body = plant.AddRigidBody("payload", instance,
-                              SpatialInertia.SolidSphereWithMass(mass, radius))
-    plant.WeldFrames(plant.GetFrameByName(GRIPPER_FRAME, instance), body.body_frame(),
-                     RigidTransform())
-    return body
+def arm_joints(plant, instance, arm=ARM):
+    """The arm's joints, in the description's order."""
+    return [plant.GetJointByName(n, instance) for n in arm.joint_names]
 
 
-def add_pick_and_place_scene(plant, file=None):
-    """Add the table, block, place marker and obstacle (all welded) to `plant`."""
-    return _add(plant, file, SCENE_URL, "scene")
-
-
-def arm_joints(plant, instance):
-    """The seven arm joints, S0 ... W2."""
-    return [plant.GetJointByName(n, instance) for n in JOINT_NAMES]
-
-
-def arm_limits(plant, instance):
-    """Dict of position, velocity and effort limits of the arm, in joint order."""
-    joints = arm_joints(plant, instance)
-    act = [plant.get_joint_actuator(plant.GetJointActuatorIndices(instance)[k])
-           for k in range(len(joints))]
+def arm_limits(plant, instance, arm=ARM):
+    """Dict of position, velocity and effort limits and damping, in joint order."""
+    joints = arm_joints(plant, instance, arm)
+    actuators = {plant.get_joint_actuator(i).joint().name(): plant.get_joint_actuator(i)
+                 for i in plant.GetJointActuatorIndices(instance)}
     return dict(
         lower=np.array([j.position_lower_limits()[0] for j in joints]),
         upper=np.array([j.position_upper_limits()[0] for j in joints]),
         velocity=np.array([j.velocity_upper_limits()[0] for j in joints]),
-        effort=np.array([a.effort_limit() for a in act]),
+        effort=np.array([actuators[j.name()].effort_limit() for j in joints]),
         damping=np.array([j.default_damping() for j in joints]),
     )

@@ -6,7 +6,7 @@ Usage: python scripts/bench_riccati.py [--repeats 30] [--sizes 7 14 28 56] [--pl
 import argparse
 import warnings
 
-from analysis import bench, presets
+from analysis import bench, games, paper
 
 
 def main(argv=None):
@@ -17,11 +17,11 @@ def main(argv=None):
     ap.add_argument("--players", type=int, nargs="+", default=[2, 3, 4])
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
-    print("14-state paper game (alpha = %g):" % presets.ALPHA)
+    print("14-state paper game (alpha = %g):" % paper.ALPHA)
     hdr = f"{'n':>5} {'N':>3} {'method':>9} {'nash ms':>10} {'LQR ms':>9} {'ratio':>7} {'residual':>10} {'iter':>5}"
     print(hdr)
     for method in ("auto", "newton", "lyapunov", "dre"):
-        r = bench.bench_row(presets.paper_game(quiet=True), args.repeats if method != "dre" else 5,
+        r = bench.bench_row(games.paper_game(quiet=True), args.repeats if method != "dre" else 5,
                             method)
         print(f"{r['n']:>5} {r['N']:>3} {r['method']:>9} {r['nash_ms']:>10.3f} {r['lqr_ms']:>9.3f} "
               f"{r['ratio']:>7.2f} {r['residual']:>10.1e} {r['iterations']:>5}")

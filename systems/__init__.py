@@ -1,11 +1,11 @@
-"""One Drake LeafSystem per idea of the paper; float and AutoDiffXd (for Linearize)."""
+"""Drake systems for the paper's ideas and for what Drake lacks (float and AutoDiffXd)."""
 
-from .desired_trajectory import DesiredTrajectory, DesiredTrajectory_, SmoothJointTrajectory
-from .game_cost import GameCost, GameCost_
-from .nash_player import NashPlayer, NashPlayer_
-from .torque_law import NashTorqueLaw, NashTorqueLaw_
-from .tracking_error import TrackingError, TrackingError_
+from .desired_trajectory import DesiredTrajectory
+from .joint_trajectory import SmoothJointTrajectory
+from .nash_player import NashPlayer, ScheduledNashPlayer, ScheduledNashPlayer_
+from .torque_law import AccelerationCommand
+from .tracking_error import TrackingError, tracking_error_matrix
 
-__all__ = ["DesiredTrajectory", "DesiredTrajectory_", "SmoothJointTrajectory", "GameCost",
-           "GameCost_", "NashPlayer", "NashPlayer_", "NashTorqueLaw", "NashTorqueLaw_",
-           "TrackingError", "TrackingError_"]
+__all__ = ["DesiredTrajectory", "SmoothJointTrajectory", "NashPlayer", "ScheduledNashPlayer",
+           "ScheduledNashPlayer_", "AccelerationCommand", "TrackingError",
+           "tracking_error_matrix"]

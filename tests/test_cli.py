@@ -6,7 +6,7 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from scripts import cli
+from diagrams import cli
 
 
 def run_cli(capsys, *argv):
@@ -27,7 +27,7 @@ def test_run_writes_every_output(quick_run):
     names = {p.name for p in quick_run.iterdir()}
     assert {"metrics.json", "timeseries.npz", "config.yaml", "figures"} <= names
     m = json.loads((quick_run / "metrics.json").read_text())
-    assert m["schema"] == "baxter-nash/metrics/1" and m["config"]["preset"] == "default"
+    assert m["schema"] == "baxter-nash/metrics/2" and m["config"]["controller"]["preset"] == "default"
     assert m["config"]["duration"] == 6.0
     assert not [p for p in quick_run.parent.iterdir() if ".partial-" in p.name]
 
@@ -83,11 +83,14 @@ def test_unknown_preset(capsys):
 
 @pytest.mark.parametrize("text, needles", [
     ("presett: paper\n", ["presett", "unknown"]),
-    ("duration: abc\n", ["'duration'"]),
-    ("seed: 1.5\n", ["'seed'"]),
-    ("preset: bogus\n", ["preset: 'bogus' is invalid"]),
+    ("duration: abc\n", ["duration", "not a number"]),
+    ("seed: 1.5\n", ["seed", "not an integer"]),
+    ("controller: !Nash {preset: bogus}\n", ["controller.preset: 'bogus' is invalid"]),
     ("duration: -2.0\n", ["duration: -2.0 is invalid"]),
     ("plant:\n  mass_scale: -1.0\n", ["plant.mass_scale"]),
+    ("preset: paper\n", ["'preset' has moved", "controller: !Nash"]),
+    ("controller:\n  mass_scale: 1.1\n", ["controller_model"]),
+    ("controller: !Bogus {}\n", ["controller", "!Bogus", "!Nash"]),
 ])
 def test_bad_config_file(capsys, tmp_path, text, needles):
     f = tmp_path / "bad.yaml"

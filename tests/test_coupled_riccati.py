@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 from pydrake.systems.controllers import LinearQuadraticRegulator
 
 import analysis as an
-from analysis import presets
+from analysis import games
 
 
 def scalar_game(a, q1, q2, r11, r22, r12, r21, **kw):
@@ -73,9 +73,9 @@ def test_scalar_finite_horizon_closed_form():
     for t in np.linspace(0, T, 13):
         tau = T - t
         p = q * np.sinh(beta * tau) / (beta * np.cosh(beta * tau) - a * np.sinh(beta * tau))
-        assert sol.P(t)[0][0, 0] == pytest.approx(p, rel=1e-9, abs=1e-14)
-        assert sol.P(t)[1][0, 0] == pytest.approx(p, rel=1e-9, abs=1e-14)
-        assert sol.K(t)[0][0, 0] == pytest.approx(p / r, rel=1e-9, abs=1e-14)
+        assert sol.P_at(t)[0][0, 0] == pytest.approx(p, rel=1e-9, abs=1e-14)
+        assert sol.P_at(t)[1][0, 0] == pytest.approx(p, rel=1e-9, abs=1e-14)
+        assert sol.K_at(t)[0][0, 0] == pytest.approx(p / r, rel=1e-9, abs=1e-14)
     assert sol.times[0] == pytest.approx(0.0) and sol.times[-1] == pytest.approx(T)
 
 
@@ -154,7 +154,7 @@ def test_zero_sum_game_against_hamiltonian():
 
 
 def test_three_players_best_responses_against_drake_lqr():
-    g = presets.three_player_game()
+    g = games.three_player_game()
     sol = an.solve_nash_care(g)
     assert sol.residual <= 1e-12 and sol.spectral_abscissa < 0
     for i in range(3):
@@ -186,7 +186,7 @@ def test_random_stabilisable_games_are_certified(seed):
 
 
 def test_paper_game_solved_and_certified():
-    g = presets.paper_game(quiet=True)
+    g = games.paper_game(quiet=True)
     sol = an.solve_nash_care(g)
     assert sol.residual <= 1e-12
     assert sol.spectral_abscissa < 0
@@ -199,12 +199,12 @@ def test_paper_game_solved_and_certified():
 
 
 def test_finite_horizon_tends_to_the_algebraic_solution():
-    g = presets.default_game()
+    g = games.default_game()
     care = an.solve_nash_care(g)
     dre = an.solve_nash_dre(g, 40.0)
-    for p, q in zip(dre.P(0.0), care.P):
+    for p, q in zip(dre.P_at(0.0), care.P):
         np.testing.assert_allclose(p, q, rtol=1e-8, atol=1e-8)
-    assert all(np.max(np.abs(p)) == 0.0 for p in dre.P(40.0))
+    assert all(np.max(np.abs(p)) == 0.0 for p in dre.P_at(40.0))
 
 
 def test_dre_finite_escape_is_reported_with_its_time():
@@ -227,7 +227,7 @@ def test_dre_finite_escape_is_reported_with_its_time():
 
 
 def test_game_cost_matches_values_and_quadrature():
-    g = presets.default_game()
+    g = games.default_game()
     sol = an.solve_nash_care(g)
     e0 = np.linspace(-0.05, 0.05, 14)
     J = an.game_cost(g, sol.K, e0)
@@ -249,7 +249,7 @@ def test_game_cost_matches_values_and_quadrature():
 
 
 def test_solver_errors_are_explicit():
-    g = presets.default_game()
+    g = games.default_game()
     with pytest.raises(ValueError, match="method"):
         an.solve_nash_care(g, method="magic")
     with pytest.raises(ValueError, match="initial"):
@@ -261,10 +261,10 @@ def test_solver_errors_are_explicit():
 
 
 def test_search_finds_the_paper_equilibrium_and_continues_from_it():
-    g = presets.paper_game(quiet=True)
+    g = games.paper_game(quiet=True)
     auto = an.solve_nash_care(g)
     found = an.find_equilibria(g, n_starts=8)
-    assert found and all(s.spectral_abscissa < 0 and s.residual <= 1e-12 for s in found)
+    assert found and all(s.spectral_abscissa < 0 and s.residual <= s.tolerance for s in found)
     assert any(max(np.max(np.abs(a - b)) for a, b in zip(s.P, auto.P)) < 1e-8 for s in found)
     for s in found:
         assert an.certify_nash(g, s, n_trials=10).ok
@@ -274,10 +274,10 @@ def test_search_finds_the_paper_equilibrium_and_continues_from_it():
 
 
 def test_krylov_newton_agrees_with_dense_newton(monkeypatch):
-    from analysis import bench, coupled_riccati as cr
+    from analysis import bench, newton
     g = bench.scaled_game(9, 3)
     dense = an.solve_nash_care(g, method="newton")
-    monkeypatch.setattr(cr, "_DENSE_LIMIT", 0)
+    monkeypatch.setattr(newton, "DENSE_LIMIT", 0)
     krylov = an.solve_nash_care(g, method="newton")
     assert krylov.residual <= 1e-12
     for a, b in zip(dense.P, krylov.P):

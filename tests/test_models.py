@@ -1,5 +1,6 @@
 """The arm and scene models against the manufacturer's table (independent references)."""
 
+import dataclasses
 import tomllib
 
 import numpy as np
@@ -28,8 +29,8 @@ def test_joints_order_limits_damping(arm_plant):
     plant, arm = arm_plant
     assert plant.num_positions() == 7 and plant.num_velocities() == 7
     assert plant.num_actuators() == 7
-    assert [j["urdf_name"] for j in TABLE["joint"]] == list(models.JOINT_NAMES)
-    assert [j["name"] for j in TABLE["joint"]] == list(models.SHORT_NAMES)
+    assert [j["urdf_name"] for j in TABLE["joint"]] == list(models.ARM.joint_names)
+    assert [j["name"] for j in TABLE["joint"]] == list(models.ARM.short_names)
     for k, row in enumerate(TABLE["joint"]):
         joint = plant.GetJointByName(row["urdf_name"], arm)
         assert joint.position_start() == k and joint.velocity_start() == k
@@ -126,7 +127,7 @@ def test_scene_without_collisions_at_home():
     plant, sg, arm, scene = models.add_arm_and_scene(builder)
     diagram = builder.Build()
     ctx = diagram.CreateDefaultContext()
-    plant.SetPositions(plant.GetMyContextFromRoot(ctx), models.HOME_Q)
+    plant.SetPositions(plant.GetMyContextFromRoot(ctx), models.ARM.home)
     query = sg.get_query_output_port().Eval(sg.GetMyContextFromRoot(ctx))
     inspector = query.inspector()
     names = {plant.GetBodyByName(n, scene).name() for n in ("table", "block", "obstacle")}
@@ -146,18 +147,22 @@ def test_committed_models_match_generator(tmp_path):
         assert (tmp_path / name).read_text() == (models.MODELS_DIR / name).read_text(), name
 
 
+def from_file(path):
+    return dataclasses.replace(models.ARM, url=f"file://{path}")
+
+
 def test_missing_model_file_names_it(tmp_path):
     missing = tmp_path / "nope.urdf"
     with pytest.raises(models.ModelFileError, match="nope.urdf"):
-        models.add_baxter_arm(MultibodyPlant(0.0), file=missing)
+        models.add_baxter_arm(MultibodyPlant(0.0), arm=from_file(missing))
 
 
 def test_corrupt_model_file_names_it(tmp_path):
     bad = tmp_path / "broken_arm.urdf"
     bad.write_text((models.MODELS_DIR / "baxter_left_arm.urdf").read_text()[:900])
     with pytest.raises(models.ModelFileError, match="broken_arm.urdf.*corrupt"):
-        models.add_baxter_arm(MultibodyPlant(0.0), file=bad)
+        models.add_baxter_arm(MultibodyPlant(0.0), arm=from_file(bad))
     wrong = tmp_path / "not_a_robot.urdf"
     wrong.write_text("<robot name='x'><link name='a'/><joint name='j' type='bogus'/></robot>")
     with pytest.raises(models.ModelFileError, match="not_a_robot.urdf"):
-        models.add_baxter_arm(MultibodyPlant(0.0), file=wrong)
+        models.add_baxter_arm(MultibodyPlant(0.0), arm=from_file(wrong))

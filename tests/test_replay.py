@@ -18,8 +18,8 @@ from models import generate as scene
 def replay_run(tmp_path_factory):
     d = tmp_path_factory.mktemp("replay")
     meshcat = replay.start_meshcat()
-    result = diagrams.simulate(diagrams.ScenarioConfig(), meshcat=meshcat)
-    path = replay.finish_replay(result.handles, result, d / "replay.html")
+    result = diagrams.simulate(diagrams.Scenario(), meshcat=meshcat)
+    path = replay.finish_replay(result.loop, result, d / "replay.html")
     return result, path
 
 
@@ -32,8 +32,8 @@ def test_replay_is_self_contained_and_small(replay_run):
     assert 'src="http' not in html and "src='http" not in html
     # The ghost arm is a second visualiser, fed by the desired trajectory, drawn in a
     # translucent colour of its own (its model carries no colours, no torso).
-    ghost = result.handles.extra["ghost_visualizer"]
-    assert result.handles.diagram.GetSubsystemByName(ghost.get_name()) is ghost
+    ghost = result.loop.visualization.ghost_visualizer
+    assert result.loop.diagram.GetSubsystemByName(ghost.get_name()) is ghost
     assert replay.GHOST_COLOR.a() < 1.0
     urdf = replay._ghost_urdf()
     assert "<material" not in urdf and "torso_visual" not in urdf and "<collision" not in urdf
@@ -42,7 +42,7 @@ def test_replay_is_self_contained_and_small(replay_run):
 
 def test_block_rests_travels_and_stays_placed(replay_run):
     result, _ = replay_run
-    h = result.handles
+    h = result.loop
     plan = h.plan
     ctx = h.plant.CreateDefaultContext()
     start = np.array([scene.BLOCK_XY[0], scene.BLOCK_XY[1]])

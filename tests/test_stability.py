@@ -7,18 +7,26 @@ import pytest
 import scipy.linalg as sla
 
 import models
-from analysis import stability as st
-from diagrams import ModelConfig, ScenarioConfig
-from diagrams import stability as ds
-from diagrams.pick_and_place import solve_game
+from analysis import continuation, linearization as st
+from diagrams import ArmModel, Nash, Scenario
+from diagrams import equilibrium as eq
+from diagrams import stability_report as ds
 
 
 _REPORTS = {}
 
 
+def scenario(preset="paper", **changes):
+    return Scenario(controller=Nash(preset=preset), **changes)
+
+
+def solve_game(preset):
+    return Nash(preset=preset).solve(24.0)
+
+
 def _report(preset):
     if preset not in _REPORTS:
-        _REPORTS[preset] = ds.stability_report(ScenarioConfig(preset=preset))
+        _REPORTS[preset] = ds.stability_report(scenario(preset))
     return _REPORTS[preset]
 
 
@@ -36,7 +44,7 @@ def test_linearised_equilibrium_has_the_analytic_eigenvalues(report):
     drake = np.array([complex(*z) for z in eq["eigenvalues_drake"]])
     assert drake.size == 14 and np.all(drake.real < 0)
     # The analytic list is the game's A_cl, computed here independently of the report.
-    game, sol = solve_game(ScenarioConfig(preset=preset))
+    game, sol = solve_game(preset)
     A_cl = game.A - sum(B @ K for B, K in zip(game.B, sol.K))
     ref = np.sort_complex(np.linalg.eigvals(A_cl))
     np.testing.assert_allclose(np.sort_complex(drake), ref, atol=1e-6)
@@ -61,7 +69,7 @@ def test_lyapunov_certificate_and_decrease(report):
 
 
 def test_drake_lyapunov_solution_against_scipy():
-    game, sol = solve_game(ScenarioConfig(preset="paper"))
+    game, sol = solve_game("paper")
     X, xmin = st.lyapunov_certificate(sol.A_cl)
     ref = sla.solve_continuous_lyapunov(sol.A_cl.T, -np.eye(14))
     np.testing.assert_allclose(X, ref, rtol=1e-9, atol=1e-12)
@@ -71,55 +79,54 @@ def test_drake_lyapunov_solution_against_scipy():
 def test_margins_are_bracketed_and_consistent(report):
     preset, r = report
     m = r["margins"]
-    game, sol = solve_game(ScenarioConfig(preset=preset))
-    exact = ScenarioConfig(preset=preset)
-    gs = (game, sol)
-    mass = lambda v: dataclasses.replace(exact, plant=ModelConfig(mass_scale=v))
-    payload = lambda v: dataclasses.replace(exact, plant=ModelConfig(payload_kg=v))
+    game, sol = solve_game(preset)
+    exact = scenario(preset)
+    mass = lambda v: dataclasses.replace(exact, plant=ArmModel(mass_scale=v))      # noqa: E731
+    payload = lambda v: dataclasses.replace(exact, plant=ArmModel(payload_kg=v))   # noqa: E731
     assert m["mass_scale_bracketed"] and m["payload_bracketed"]
     assert 1.0 < m["mass_scale_max"] and m["mass_scale_min"] < 1.0 and m["payload_kg_max"] > 0
     # On the branch followed from the exact model: stable at each margin, lost just past it.
     for make, nominal, value in ((mass, 1.0, m["mass_scale_max"]),
                                  (payload, 0.0, m["payload_kg_max"])):
-        at = ds._branch_point(make, gs, nominal, value, sol.A_cl)
+        at = eq.branch_point(make, nominal, value, sol.A_cl)
         assert at["stable"], at
-        past = ds._branch_point(make, gs, nominal, value * 1.02 + 1e-3, sol.A_cl)
+        past = eq.branch_point(make, nominal, value * 1.02 + 1e-3, sol.A_cl)
         assert not past["stable"], past
     assert set(m["limited_by"]) == {"mass_scale_max", "payload_kg_max"}
     # The posture-keeping margins: within SAG_RAD at the margin, beyond it a little past.
     for make, nominal, value in ((mass, 1.0, m["mass_scale_max_within_sag"]),
                                  (payload, 0.0, m["payload_kg_max_within_sag"])):
-        assert ds._branch_point(make, gs, nominal, value, sol.A_cl)[
+        assert eq.branch_point(make, nominal, value, sol.A_cl)[
             "equilibrium_offset_rad"] <= ds.SAG_RAD
-        assert ds._branch_point(make, gs, nominal, value * 1.05 + 1e-3, sol.A_cl)[
+        assert eq.branch_point(make, nominal, value * 1.05 + 1e-3, sol.A_cl)[
             "equilibrium_offset_rad"] > ds.SAG_RAD
 
 
 def test_linearize_with_model_error_against_finite_differences():
     """A second method for the mismatched loop: central differences of the diagram's
     own derivatives at the equilibrium Drake's Linearize was taken about."""
-    cfg = ScenarioConfig(preset="paper", plant=ModelConfig(payload_kg=0.3))
-    gs = solve_game(cfg)
-    diagram, ctx, h, x = ds.equilibrium_loop(cfg, gs)
-    idx = st.state_indices(diagram, ctx, h.plant)
-    A_e, A_x = st.linearize_error_dynamics(diagram, ctx, idx, cfg.alpha * np.eye(7))
-    pc = h.plant.GetMyMutableContextFromRoot(ctx)
+    cfg = scenario(plant=ArmModel(payload_kg=0.3))
+    loop, ctx, x = eq.equilibrium_loop(cfg)
+    diagram = loop.diagram
+    idx = st.state_indices(diagram, ctx, loop.plant)
+    A_e, A_x = st.linearize_error_dynamics(diagram, ctx, idx, cfg.controller.alpha * np.eye(7))
+    pc = loop.plant.GetMyMutableContextFromRoot(ctx)
     J = np.empty((14, 14))
     eps = 1e-6
     for k in range(14):
         d = np.zeros(14)
         d[k] = eps
-        h.plant.SetPositionsAndVelocities(pc, x + d)
+        loop.plant.SetPositionsAndVelocities(pc, x + d)
         fp = diagram.EvalTimeDerivatives(ctx).CopyToVector()[idx]
-        h.plant.SetPositionsAndVelocities(pc, x - d)
+        loop.plant.SetPositionsAndVelocities(pc, x - d)
         fm = diagram.EvalTimeDerivatives(ctx).CopyToVector()[idx]
         J[:, k] = (fp - fm) / (2 * eps)
     np.testing.assert_allclose(A_x, J, atol=1e-5 * np.max(np.abs(J)))
-    assert np.max(np.abs(x[:7] - models.HOME_Q)) > 1e-4     # it did move the equilibrium
+    assert np.max(np.abs(x[:7] - models.ARM.home)) > 1e-4     # it did move the equilibrium
 
 
 def test_unstable_configuration_gets_a_verdict_not_a_crash():
-    cfg = ScenarioConfig(preset="paper", plant=ModelConfig(mass_scale=2.0))
+    cfg = scenario(plant=ArmModel(mass_scale=2.0))
     r = ds.stability_report(cfg, margins=False, instants=(1.0, 5.0))
     v = r["configured_model_error"]
     assert v["stable"] is False
@@ -129,7 +136,7 @@ def test_unstable_configuration_gets_a_verdict_not_a_crash():
     # Followed from the exact model, the holding equilibrium leaves the joint limits first.
     assert v["holding_branch"]["stable"] is False
     assert "outside the joint limits" in v["holding_branch"]["note"]
-    ok = ds.stability_report(ScenarioConfig(preset="paper", plant=ModelConfig(payload_kg=0.01)),
+    ok = ds.stability_report(scenario(plant=ArmModel(payload_kg=0.01)),
                              margins=False, instants=(1.0, 5.0))["configured_model_error"]
     assert ok["stable"] and ok["holding_branch"]["stable"]
     assert ok["holding_branch"]["equilibrium_offset_rad"] < 0.05
@@ -143,10 +150,10 @@ def test_follow_branch_finds_the_edge_without_jumping():
         if abs(v - guess) > 0.3:
             return False, None
         return v < 3.7, v
-    v, bracketed, state = st.follow_branch(evaluate, 0.0, 100.0, spacing="linear", tol=1e-6)
+    v, bracketed, state = continuation.follow_branch(evaluate, 0.0, 100.0, spacing="linear", tol=1e-6)
     assert bracketed and v == pytest.approx(3.7, abs=1e-5) and state == v
     # Downwards, geometric: stable above 0.2.
-    v, bracketed, _ = st.follow_branch(lambda v, g: (v > 0.2, v), 1.0, 1e-3, tol=1e-6)
+    v, bracketed, _ = continuation.follow_branch(lambda v, g: (v > 0.2, v), 1.0, 1e-3, tol=1e-6)
     assert bracketed and v == pytest.approx(0.2, rel=1e-5)
-    v, bracketed, _ = st.follow_branch(lambda v, g: (True, v), 1.0, 8.0)
+    v, bracketed, _ = continuation.follow_branch(lambda v, g: (True, v), 1.0, 8.0)
     assert not bracketed and v == 8.0

@@ -1,0 +1,83 @@
+"""The project's games: the paper's as printed, the PSD default, a third player, and the
+integral-augmented and team variants, all on the tracking-error system (10)-(12)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import scipy.linalg as sla
+
+from . import paper
+from .error_system import error_system, integral_error_system
+from .lq_game import IndefiniteWeightWarning, LQGame
+
+PRESETS = ("paper", "default")
+
+
+def game_from_weights(Qs, R, alpha=paper.ALPHA, allow_indefinite=False, n_joints=paper.N_JOINTS):
+    """The tracking game of eqs. (10)-(14) with every player acting through B = [0; I]."""
+    A, B = error_system(alpha, n_joints)
+    return LQGame(A, [B] * len(Qs), Qs, R, allow_indefinite=allow_indefinite)
+
+
+def paper_game(alpha=paper.ALPHA, quiet=False):
+    """The paper's two-player game, its indefinite Q accepted (allow_indefinite=True)."""
+    with warnings.catch_warnings():
+        if quiet:
+            warnings.simplefilter("ignore", IndefiniteWeightWarning)
+        return game_from_weights([paper.paper_Q(), paper.paper_L()], paper.paper_R(), alpha,
+                                 allow_indefinite=True)
+
+
+def default_game(alpha=paper.ALPHA):
+    """PSD two-player game closest to the paper's intent (Q joint blocks floored)."""
+    return game_from_weights([paper.default_Q(), paper.paper_L()], paper.paper_R(), alpha)
+
+
+def three_player_game(alpha=paper.ALPHA):
+    """An N = 3 extension: the default game plus a third player weighting e1 only."""
+    n = paper.N_JOINTS
+    Q3 = np.block([[np.diag([20.0, 20, 20, 20, 10, 10, 10]), np.zeros((n, n))],
+                   [np.zeros((n, n)), 0.5 * np.eye(n)]])
+    I = np.eye(n)
+    R = [[paper.R11, paper.R12, 0.5 * I], [paper.R21, paper.R22, 0.5 * I],
+         [0.5 * I, 0.5 * I, 5.0 * I]]
+    return game_from_weights([paper.default_Q(), paper.paper_L(), Q3], R, alpha)
+
+
+def preset_game(name, alpha=paper.ALPHA, n_players=2):
+    """A game by preset name ("paper" or "default"); n_players 3 extends the default."""
+    if name not in PRESETS:
+        raise ValueError(f"preset: {name!r} is unknown; choose one of {', '.join(PRESETS)}")
+    if n_players == 3:
+        if name != "default":
+            raise ValueError("n_players: 3 players exist only for the 'default' preset")
+        return three_player_game(alpha)
+    if n_players != 2:
+        raise ValueError(f"n_players: {n_players} is not offered by the presets (2 or 3)")
+    return paper_game(alpha, quiet=True) if name == "paper" else default_game(alpha)
+
+
+def integral_game(game: LQGame, integral_weights, alpha, r_scale=1.0):
+    """`game` on the error system augmented with z = integral of e1 (state [z; e1; e2]).
+
+    integral_weights: per player, the weight w_i (scalar or per-joint vector) of z in
+    player i's cost, Q_i^z = blkdiag(diag(w_i), Q_i); r_scale multiplies every R_ij.
+    """
+    n = game.n // 2
+    A, B = integral_error_system(alpha, n)
+    Qs = [sla.block_diag(np.diag(np.broadcast_to(np.asarray(w, dtype=float), (n,))), Q)
+          for w, Q in zip(integral_weights, game.Q)]
+    R = [[r_scale * r for r in row] for row in game.R]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IndefiniteWeightWarning)
+        return LQGame(A, [B] * game.N, Qs, R, allow_indefinite=game.allow_indefinite)
+
+
+def team_weights(game: LQGame):
+    """(Q, R) of the cooperative problem min J_1 + ... + J_N over all inputs at once:
+    Q = sum_i Q_i and R = blkdiag(sum_i R_ij over j's input)."""
+    Q = sum(game.Q)
+    R = sla.block_diag(*[sum(game.R[i][j] for i in range(game.N)) for j in range(game.N)])
+    return 0.5 * (Q + Q.T), R

@@ -1,0 +1,272 @@
+"""baxter-nash: the command line (run, stability, solve, info).
+
+Exit status: 0 done; 2 bad input (one line on stderr naming the option, field or file,
+before any work starts); 3 the work ran but its result is not fine (a run that left the
+joint limits or diverged, a failed Nash certificate); 130 interrupted (SIGINT or
+SIGTERM), leaving nothing behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+import signal
+import sys
+import time
+import warnings
+
+EXIT_OK, EXIT_USAGE, EXIT_NOT_FINE, EXIT_INTERRUPTED = 0, 2, 3, 130
+
+
+class CliError(Exception):
+    """A user-facing failure: printed as one line, exit status 2."""
+
+
+class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived; the command cleans up and exits 130."""
+
+
+def _version():
+    import importlib.metadata
+    try:
+        return importlib.metadata.version("baxter-nash")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        print(f"{self.prog}: error: {message} (see --help)", file=sys.stderr)
+        sys.exit(EXIT_USAGE)
+
+
+def _nash_overrides(args):
+    return {k: getattr(args, k) for k in ("preset", "n_players", "horizon")
+            if getattr(args, k, None) is not None}
+
+
+def _scenario(args):
+    """The scenario of --config (default: every default) with the command-line overrides."""
+    from diagrams import Nash, Scenario, load_scenario
+    cfg = load_scenario(args.config) if getattr(args, "config", None) else Scenario()
+    top = {k: getattr(args, k) for k in ("duration", "seed") if getattr(args, k, None) is not None}
+    nash = _nash_overrides(args)
+    if nash:
+        if not isinstance(cfg.controller, Nash):
+            flags = ", ".join(f"--{'players' if k == 'n_players' else k}" for k in nash)
+            raise CliError(f"{flags}: apply to the Nash controller, but the config selects "
+                           f"!{type(cfg.controller).__name__}")
+        top["controller"] = dataclasses.replace(cfg.controller, **nash)
+    return dataclasses.replace(cfg, **top).validate()
+
+
+def _progress(stream=None):
+    """Progress on stdout: redrawn in place on a terminal, plain lines in a pipe or log."""
+    stream = stream or sys.stdout
+    start = time.perf_counter()
+    tty = stream.isatty()
+    state = {"shown": False, "decile": 0}
+
+    def report(t, duration):
+        if tty:
+            if time.perf_counter() - start > 1.0 or state["shown"]:
+                state["shown"] = True
+                end = "\n" if t >= duration else ""
+                print(f"\r  simulated {t:5.1f} / {duration:.1f} s ({100 * t / duration:3.0f} %)",
+                      end=end, file=stream, flush=True)
+            return
+        decile = int(10 * t / duration + 1e-9)
+        if decile > state["decile"]:
+            state["decile"] = decile
+            print(f"  simulated {t:.1f} / {duration:.1f} s ({10 * decile} %)", file=stream,
+                  flush=True)
+    return report
+
+
+def _quiet_drake():
+    """Drake's INFO lines (e.g. 'Meshcat listening') mean nothing for an offline replay."""
+    logging.getLogger("drake").setLevel(logging.WARNING)
+
+
+def cmd_run(args):
+    from diagrams import build_closed_loop, run_loop
+    from diagrams.metrics import compute_metrics
+    from diagrams.output_dir import StagedOutput
+    from diagrams.outputs import write_outputs
+
+    cfg = _scenario(args)
+    with StagedOutput(args.out, args.overwrite) as staged:
+        meshcat = None
+        if not args.no_replay:
+            from diagrams import replay
+            meshcat = replay.start_meshcat()
+        print(f"baxter-nash run: {type(cfg.controller).__name__}"
+              f"{' on the twin' if cfg.hardware else ''}, {cfg.duration} s", flush=True)
+        loop = build_closed_loop(cfg, meshcat=meshcat)
+        result = run_loop(loop, progress=_progress())
+        result.metrics = compute_metrics(result)
+        write_outputs(result, staged.stage, replay=meshcat is not None)
+        staged.commit()
+    m = result.metrics
+    print(f"wrote {staged.target}: metrics.json, timeseries.npz, figures/"
+          + ("" if args.no_replay else ", replay.html"))
+    costs = ""
+    if m["cost_final"] is not None:
+        costs = ", costs " + ", ".join(f"J{i + 1} = {a:.6g} (optimum {b:.6g})" for i, (a, b) in
+                                       enumerate(zip(m["cost_final"], m["cost_predicted_optimum"])))
+    print(f"  final error {m['final_error_max_rad']:.2e} rad, peak torque "
+          f"{100 * m['peak_torque_fraction_of_limit']:.0f} % of its limit{costs}, real-time "
+          f"factor {m['real_time_factor']:.1f}")
+    if not result.status.ok:
+        s = result.status
+        print(f"baxter-nash run: {s.status} at t = {s.time_s:.3f} s: {s.detail} (the outputs "
+              "cover the run up to then)", file=sys.stderr)
+        return EXIT_NOT_FINE
+    return EXIT_OK
+
+
+def cmd_stability(args):
+    from diagrams.output_dir import StagedOutput
+    from diagrams.stability_report import format_report, stability_report, write_report
+
+    cfg = _scenario(args)
+    with StagedOutput(args.out, args.overwrite, kind="file") as staged:
+        report = stability_report(cfg, margins=not args.no_margins)
+        print(format_report(report))
+        write_report(report, staged.stage)
+        staged.commit()
+    print(f"wrote {staged.target}")
+    return EXIT_OK
+
+
+def cmd_solve(args):
+    from diagrams import Nash
+    from diagrams import solve_report as sr
+    from diagrams.departures import game_departures
+
+    game, label, labels = sr.game_of_args(args)
+    report, sol = sr.solve_report(game, args.method, args.tol, args.max_iter, args.equilibria)
+    paper = not args.game and (args.preset or "paper") == "paper"
+    deps = game_departures(Nash(preset="paper"), game, sol) if paper else ()
+    print(sr.to_json(dict(report, departures=list(deps))) if args.json
+          else sr.format_solve(report, label, labels, deps))
+    if not report["certificate"]["ok"]:
+        print("baxter-nash solve: the Nash certificate fails (see above)", file=sys.stderr)
+        return EXIT_NOT_FINE
+    return EXIT_OK
+
+
+def cmd_info(args):
+    from pydrake.multibody.plant import MultibodyPlant
+    import models
+
+    plant = MultibodyPlant(0.0)
+    arm = models.add_baxter_arm(plant)
+    plant.Finalize()
+    lim = models.arm_limits(plant, arm)
+    print(f"Baxter left arm: {plant.num_positions()} joints, {plant.num_actuators()} actuators")
+    print(f"{'joint':>6} {'name':>8} {'lower':>9} {'upper':>9} {'v max':>6} {'effort':>7} "
+          f"{'damping':>8}")
+    for k, name in enumerate(models.ARM.joint_names):
+        print(f"{models.ARM.short_names[k]:>6} {name:>8} {lim['lower'][k]:>9.4f} "
+              f"{lim['upper'][k]:>9.4f} {lim['velocity'][k]:>6.2f} {lim['effort'][k]:>7.1f} "
+              f"{lim['damping'][k]:>8.2f}")
+    ctx = plant.CreateDefaultContext()
+    for i in plant.GetBodyIndices(arm):
+        b = plant.get_body(i)
+        if b.default_mass() > 0:
+            print(f"  {b.name():>22}: {b.default_mass():.5f} kg")
+    print(f"  total arm mass: {plant.CalcTotalMass(ctx, [arm]):.5f} kg")
+    return EXIT_OK
+
+
+def _scenario_options(p):
+    p.add_argument("--config", help="scenario YAML file (see scenarios/example.yaml)")
+    p.add_argument("--preset", choices=["paper", "default"],
+                   help="Nash game weights: 'paper' (verbatim, indefinite Q) or 'default' "
+                        "(PSD Q); default from the config, else paper")
+    p.add_argument("--duration", type=float, help="simulated time in s")
+    p.add_argument("--seed", type=int, help="seed of the initial error (and of the twin)")
+    p.add_argument("--players", dest="n_players", type=int, metavar="N",
+                   help="Nash players: 2, or 3 (default preset)")
+    p.add_argument("--horizon", choices=["infinite", "finite"],
+                   help="Nash gains: constant (coupled AREs) or K_i(t) (coupled DREs)")
+
+
+def build_parser():
+    ap = _Parser(
+        prog="baxter-nash",
+        description="Feedback Nash differential-game tracking control of Baxter's left arm "
+                    "(DSCC2020-23518) in Drake.")
+    ap.add_argument("--version", action="version", version=f"baxter-nash {_version()}")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="simulate the pick-and-place and write every output")
+    _scenario_options(p)
+    p.add_argument("--out", default="outputs/pick_and_place", help="output directory")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier baxter-nash output in --out")
+    p.add_argument("--no-replay", action="store_true", help="skip the Meshcat replay")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("stability", help="linearised and Lyapunov stability report")
+    _scenario_options(p)
+    p.add_argument("--out", default="stability.json", help="JSON report path")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing report")
+    p.add_argument("--no-margins", action="store_true", help="skip the model-error margins")
+    p.set_defaults(func=cmd_stability)
+
+    p = sub.add_parser("solve", help="the Nash gains, value matrices, eigenvalues and "
+                                     "certificate of a game")
+    p.add_argument("--preset", choices=["paper", "default"], help="a preset game (default paper)")
+    p.add_argument("--players", dest="n_players", type=int, metavar="N",
+                   help="players of the preset: 2, or 3 (default preset)")
+    p.add_argument("--game", help="game file (YAML: A, B, Q, R, allow_indefinite)")
+    p.add_argument("--method", default="auto", choices=["auto", "newton", "lyapunov", "dre"],
+                   help="coupled-Riccati method (default auto)")
+    p.add_argument("--tol", type=float, default=1e-12, help="relative residual target")
+    p.add_argument("--max-iter", type=int, help="iteration limit of the method")
+    p.add_argument("--equilibria", action="store_true", help="also list every equilibrium found")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("info", help="summary of the arm model")
+    p.set_defaults(func=cmd_info)
+    return ap
+
+
+def _on_signal(signum, frame):
+    raise Interrupted(signal.Signals(signum).name)
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    from analysis import GameSpecError, IndefiniteWeightWarning, NashSolveError
+    from diagrams import ConfigError, PlanningError
+    from diagrams.output_dir import OutputError
+    from models import ModelFileError
+
+    warnings.simplefilter("ignore", IndefiniteWeightWarning)
+    _quiet_drake()
+    previous = signal.signal(signal.SIGTERM, _on_signal)
+    prog = f"baxter-nash {args.command}"
+    try:
+        return args.func(args)
+    except (CliError, ConfigError, GameSpecError, NashSolveError, ModelFileError,
+            PlanningError, OutputError) as exc:
+        print(f"{prog}: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return EXIT_USAGE
+    except (KeyboardInterrupt, Interrupted) as exc:
+        name = exc.args[0] if isinstance(exc, Interrupted) else "SIGINT"
+        print(f"\n{prog}: interrupted ({name}); nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except OSError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,170 @@
+"""The one closed-loop builder, with a controller slot and a hardware slot.
+
+    desired trajectory ──► [controller slot] ──► [hardware slot] ──► plant ──┐
+            ▲                    ▲                                          │
+            │                    └───────── measured state ◄────────────────┘
+            └── plan (IK, cached)
+
+The diagram keeps named subsystems and exports `state` (the arm's [q; v]), `desired`
+([q_des; v_des; vdot_des]), `torque` (the controller's command) and `applied_torque`
+(what reaches the arm).
+"""
+
+from __future__ import annotations
+
+import typing
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import SceneGraph
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.primitives import Demultiplexer, LogVectorOutput
+
+import models
+from systems import DesiredTrajectory, SmoothJointTrajectory
+
+from .controllers import ControllerInputs, ControllerOutputs
+from .replay import Visualization, add_visualization
+from .scenario import Scenario
+from .task import Plan, plan_pick_and_place
+from .twin import add_command_path
+from .world import add_welded_world, arm_plant
+from .yaml_schema import ConfigError
+
+
+@dataclass
+class ClosedLoop:
+    """A built closed loop and what was made to build it."""
+
+    diagram: Diagram
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    arm: ModelInstanceIndex
+    controller_model: MultibodyPlant
+    controller: ControllerOutputs
+    loggers: dict                    # name -> VectorLogSink
+    trajectory: SmoothJointTrajectory
+    plan: typing.Optional[Plan]
+    scenario: Scenario
+    x0: np.ndarray
+    limits: dict                     # the simulated arm's, models.arm_limits
+    visualization: typing.Optional[Visualization] = None   # when recording a replay
+
+    @property
+    def n(self):
+        return self.plant.num_velocities()
+
+
+def check_trajectory(trajectory, lower, upper, dt=0.01):
+    """ConfigError if the desired trajectory leaves the joint limits anywhere."""
+    times = np.arange(trajectory.start_time, trajectory.end_time + dt, dt)
+    Q = trajectory.sample(times)[0]
+    for k in range(Q.shape[1]):
+        bad = np.nonzero((Q[:, k] < lower[k]) | (Q[:, k] > upper[k]))[0]
+        if bad.size:
+            i = bad[0]
+            raise ConfigError(
+                f"trajectory: joint {models.ARM.short_names[k]} reaches {Q[i, k]:.4f} rad at "
+                f"t = {times[i]:.2f} s, outside its limits [{lower[k]:.4f}, {upper[k]:.4f}]; "
+                "plan the waypoints inside the limits")
+
+
+def initial_state(scenario, trajectory):
+    """q(0) = q_des(0) + initial_error * U(0,1)^n (seeded), v(0) = 0, as in the paper."""
+    rng = np.random.default_rng(scenario.seed)
+    q_des = trajectory.eval(0.0)[0]
+    q0 = q_des + scenario.initial_error * rng.uniform(0.0, 1.0, size=q_des.shape)
+    return np.concatenate([q0, np.zeros_like(q0)])
+
+
+@dataclass
+class _Desired:
+    stacked: OutputPort
+    q: OutputPort
+    v: OutputPort
+    vdot: OutputPort
+
+
+def _add_desired(builder, trajectory):
+    source = builder.AddNamedSystem("desired_trajectory", DesiredTrajectory(trajectory))
+    n = trajectory.n
+    split = builder.AddNamedSystem("desired_parts", Demultiplexer([n, n, n]))
+    builder.Connect(source.desired, split.get_input_port())
+    return _Desired(source.desired, *(split.get_output_port(i) for i in range(3)))
+
+
+def _controller_inputs(scenario, desired, state, trajectory, model, limits, x0):
+    hw = scenario.hardware
+    return ControllerInputs(
+        state=state, desired=desired.stacked, q_desired=desired.q, v_desired=desired.v,
+        vdot_desired=desired.vdot, trajectory=trajectory, model=model,
+        effort_limits=limits["effort"], gravity_by_hardware=bool(hw and hw.gravity_by_robot),
+        control_period=0.0, latency=0.0, initial_state=x0, duration=scenario.duration)
+
+
+def _check_gravity(scenario, outputs):
+    hw = scenario.hardware
+    if hw is not None and hw.gravity_by_robot and outputs.includes_gravity:
+        raise ConfigError(
+            f"hardware.gravity_compensation: 'robot' adds g(q) to every command, and the "
+            f"controller {type(scenario.controller).__name__}'s torque includes g(q) too "
+            "(double compensation: the arm would fly up); leave g out of the controller, or "
+            "set hardware.gravity_compensation: suppressed")
+
+
+def _add_loggers(builder, period, ports):
+    loggers = {}
+    for name, port in ports.items():
+        loggers[name] = LogVectorOutput(port, builder, period)
+        loggers[name].set_name(f"log_{name}")
+    return loggers
+
+
+def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=True):
+    """Build the scenario's closed loop (see the module docstring).
+
+    trajectory: a SmoothJointTrajectory to track instead of the planned task (checked
+    against the joint limits). meshcat: a pydrake Meshcat to record on (see
+    diagrams.replay). log: add the loggers (off for linearisation).
+    """
+    scenario.validate()
+    plan = None
+    if trajectory is None:
+        plan = plan_pick_and_place(float(scenario.trajectory_duration))
+        trajectory = plan.trajectory
+    builder = DiagramBuilder()
+    world = add_welded_world(builder, scenario)
+    limits = models.arm_limits(world.plant, world.arm)
+    check_trajectory(trajectory, limits["lower"], limits["upper"])
+    desired = _add_desired(builder, trajectory)
+    hw = scenario.hardware
+    model, _ = arm_plant(scenario.controller_model, gravity=not (hw and hw.gravity_by_robot))
+    state = world.plant.get_state_output_port(world.arm)
+    x0 = initial_state(scenario, trajectory)
+    inputs = _controller_inputs(scenario, desired, state, trajectory, model, limits, x0)
+    outputs = scenario.controller.add_to(builder, inputs)
+    _check_gravity(scenario, outputs)
+    path = add_command_path(builder, hw, outputs.torque, state, scenario.plant, limits["effort"])
+    builder.Connect(path.applied, world.plant.get_actuation_input_port(world.arm))
+    for name, port in (("state", state), ("desired", desired.stacked),
+                       ("torque", outputs.torque), ("applied_torque", path.applied)):
+        builder.ExportOutput(port, name)
+    loggers = {}
+    if log:
+        ports = {"state": state, "tau": outputs.torque, **outputs.logs}
+        if path.demanded is not outputs.torque:
+            ports["tau_demanded"] = path.demanded
+        if path.applied is not path.demanded:
+            ports["tau_applied"] = path.applied
+        loggers = _add_loggers(builder, scenario.log_period, ports)
+    visualization = None
+    if meshcat is not None:
+        visualization = add_visualization(builder, world.scene_graph, meshcat, desired.q)
+    diagram = builder.Build()
+    diagram.set_name(f"{type(scenario.controller).__name__.lower()}_pick_and_place")
+    return ClosedLoop(diagram=diagram, plant=world.plant, scene_graph=world.scene_graph,
+                      arm=world.arm, controller_model=model, controller=outputs,
+                      loggers=loggers, trajectory=trajectory, plan=plan, scenario=scenario,
+                      x0=x0, limits=limits, visualization=visualization)

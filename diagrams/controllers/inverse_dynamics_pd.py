@@ -1,0 +1,69 @@
+"""Drake's C++ InverseDynamicsController: computed torque with per-joint PD gains."""
+
+
+import typing
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.controllers import InverseDynamicsController
+from pydrake.systems.primitives import Demultiplexer
+
+from ..yaml_schema import ConfigError
+from .base import ControllerOutputs, pd_error_dynamics
+from .nash import Nash, check_number
+
+
+def check_gains(name, values, n, allow_zero=True):
+    """ConfigError unless `values` holds n finite non-negative (or positive) numbers."""
+    if values is None or len(values) != n:
+        got = "none" if values is None else f"{len(values)} values"
+        raise ConfigError(f"{name}: {got} given; give {n} per-joint gains")
+    for k, v in enumerate(values):
+        check_number(f"{name}[{k}]", v, 0.0, low_open=not allow_zero)
+
+
+@dataclass
+class InverseDynamicsPD:
+    """tau = ID(q, v, vdot_des + kp (q_des - q) + kd (v_des - v)), Drake's C++ controller.
+
+    kp, kd: per-joint gains (1/s^2, 1/s); or matched: a Nash game whose summed gains
+    [K_a, K_b] give kp = K_a + K_b alpha, kd = K_b, which tracks exactly as that game
+    does (the gains must not couple joints).
+    """
+
+    kp: typing.Optional[typing.List[float]] = None
+    kd: typing.Optional[typing.List[float]] = None
+    matched: typing.Optional[Nash] = None
+
+    def validate(self, prefix="controller", n=7):
+        if self.matched is not None:
+            if self.kp is not None or self.kd is not None:
+                raise ConfigError(f"{prefix}.matched: give either matched or kp and kd, not "
+                                  "both")
+            self.matched.validate(f"{prefix}.matched")
+            return self
+        if self.kp is None and self.kd is None:
+            raise ConfigError(f"{prefix}: InverseDynamicsPD needs kp and kd (per joint), or "
+                              "matched: {preset: paper} for a Nash game's equivalent gains")
+        check_gains(f"{prefix}.kp", self.kp, n, allow_zero=False)
+        check_gains(f"{prefix}.kd", self.kd, n)
+        return self
+
+    def gains(self, duration):
+        if self.matched is not None:
+            return self.matched.equivalent_pd(duration)
+        return np.asarray(self.kp, dtype=float), np.asarray(self.kd, dtype=float)
+
+    def add_to(self, builder, inputs):
+        kp, kd = self.gains(inputs.duration)
+        n = inputs.n
+        idc = builder.AddNamedSystem("inverse_dynamics_controller", InverseDynamicsController(
+            inputs.model, kp=kp, ki=np.zeros(n), kd=kd, has_reference_acceleration=True))
+        split = builder.AddNamedSystem("desired_state", Demultiplexer([2 * n, n]))
+        builder.Connect(inputs.desired, split.get_input_port())
+        builder.Connect(split.get_output_port(0), idc.get_input_port_desired_state())
+        builder.Connect(inputs.vdot_desired, idc.get_input_port_desired_acceleration())
+        builder.Connect(inputs.state, idc.get_input_port_estimated_state())
+        return ControllerOutputs(torque=idc.get_output_port_control(),
+                                 includes_gravity=not inputs.gravity_by_hardware,
+                                 design_A_cl=pd_error_dynamics(kp, kd))

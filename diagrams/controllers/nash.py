@@ -1,0 +1,188 @@
+"""The paper's controller: N feedback Nash players and the computed-torque law (8)."""
+
+
+import math
+import typing
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import analysis as an
+from analysis import games, paper
+
+from ..yaml_schema import ConfigError
+from .base import ControllerOutputs, GameSetup, initial_error
+from .feedback import add_computed_torque, add_players, add_tracking_error
+
+ALPHA_MAX = 25.0        # rad/s; larger alpha gives gains the integrator cannot follow
+
+
+def _fail(name, value, fix):
+    raise ConfigError(f"{name}: {value!r} is invalid; {fix}")
+
+
+def check_number(name, value, low=None, high=None, low_open=True, integer=False):
+    """ConfigError unless value is a finite number in (low, high] (or [low, ...])."""
+    kind = (int, np.integer) if integer else (int, float)
+    if isinstance(value, bool) or not isinstance(value, kind) or not math.isfinite(value):
+        _fail(name, value, f"give a finite {'integer' if integer else 'number'}")
+    if low is not None and (value <= low if low_open else value < low):
+        _fail(name, value, f"it must be {'>' if low_open else '>='} {low:g}")
+    if high is not None and value > high:
+        _fail(name, value, f"it must be at most {high:g}")
+
+
+@dataclass
+class GameWeights:
+    """Two-player weights in the paper's block form (15), replacing the preset's.
+
+    Per-joint diagonals of Q = [[Q11, Q12], [Q12, Q22]] and L = [[L11, L12], [L12, L22]],
+    and scalars r11, r12, r21, r22 for R_ij = r_ij I. The defaults are the paper's
+    (with L12 symmetrised, L22 = 0.5 L11; see diagrams.departures).
+    """
+
+    q11: typing.List[float] = field(default_factory=lambda: np.diag(paper.Q11).tolist())
+    q12: typing.List[float] = field(default_factory=lambda: np.diag(paper.Q12).tolist())
+    q22: typing.List[float] = field(default_factory=lambda: np.diag(paper.Q22).tolist())
+    l11: typing.List[float] = field(default_factory=lambda: np.diag(paper.L11).tolist())
+    l12: typing.List[float] = field(default_factory=lambda: np.diag(paper.L12).tolist())
+    l22: typing.List[float] = field(default_factory=lambda: np.diag(paper.L22).tolist())
+    r11: float = 10.0
+    r12: float = 1.0
+    r21: float = 1.0
+    r22: float = 7.5
+    allow_indefinite: bool = False   # accept an indefinite Q or L (as the paper's Q is)
+
+    DIAGONALS = ("q11", "q12", "q22", "l11", "l12", "l22")
+
+    def validate(self, n_joints, prefix="weights"):
+        for name in self.DIAGONALS:
+            v = getattr(self, name)
+            if len(v) != n_joints or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                             and math.isfinite(x) for x in v):
+                raise ConfigError(f"{prefix}.{name}: {v!r} is invalid; give {n_joints} finite "
+                                  "per-joint values")
+        for name in ("r11", "r12", "r21", "r22"):
+            check_number(f"{prefix}.{name}", getattr(self, name))
+
+    def matrices(self):
+        """(Q, L, R) as arrays."""
+        d = np.diag
+        Q = np.block([[d(self.q11), d(self.q12)], [d(self.q12), d(self.q22)]])
+        L = np.block([[d(self.l11), d(self.l12)], [d(self.l12), d(self.l22)]])
+        I = np.eye(len(self.q11))
+        R = [[self.r11 * I, self.r12 * I], [self.r21 * I, self.r22 * I]]
+        return Q, L, R
+
+
+def weights_message(msg, prefix="weights"):
+    """A GameSpecError about a weights game, in the config's field names."""
+    names = {"Q[0]": f"{prefix}.q11/q12/q22", "Q[1]": f"{prefix}.l11/l12/l22",
+             "R[0][0]": f"{prefix}.r11", "R[0][1]": f"{prefix}.r12",
+             "R[1][0]": f"{prefix}.r21", "R[1][1]": f"{prefix}.r22",
+             "pass allow_indefinite=True": f"set {prefix}.allow_indefinite: true"}
+    for k, v in names.items():
+        msg = msg.replace(k, v)
+    return msg
+
+
+_SOLVED = {}
+
+
+@dataclass
+class Nash:
+    """The paper's feedback Nash law: u_i = -K_i e, tau = M (qdd_des - sum u_i) + C q' + g.
+
+    preset: "paper" (verbatim weights, indefinite Q) or "default" (PSD Q); weights:
+    custom two-player weights replacing the preset's; n_players: 2, or 3 with the
+    default preset; horizon: "infinite" (constant K_i, coupled AREs) or "finite" (K_i(t)
+    from the coupled DREs over the run); alpha: alpha = this times I (eq. (3));
+    tolerance, max_iterations: the coupled-Riccati solver's relative residual target
+    and iteration limit.
+    """
+
+    preset: str = "paper"
+    weights: typing.Optional[GameWeights] = None
+    n_players: int = 2
+    horizon: str = "infinite"
+    alpha: float = paper.ALPHA
+    tolerance: float = 1e-12
+    max_iterations: int = 100
+
+    def validate(self, prefix="controller"):
+        if self.preset not in games.PRESETS:
+            _fail(f"{prefix}.preset", self.preset, f"choose one of {', '.join(games.PRESETS)}")
+        check_number(f"{prefix}.alpha", self.alpha, 0.0, ALPHA_MAX)
+        check_number(f"{prefix}.n_players", self.n_players, 0, integer=True)
+        if self.weights is not None and self.n_players != 2:
+            _fail(f"{prefix}.n_players", self.n_players, "custom weights are for two players")
+        if self.weights is None and self.n_players not in (2, 3):
+            _fail(f"{prefix}.n_players", self.n_players, "the presets have 2 players, or 3 "
+                  "with preset 'default'")
+        if self.weights is None and self.n_players == 3 and self.preset != "default":
+            _fail(f"{prefix}.n_players", self.n_players,
+                  "3 players exist only for preset 'default'")
+        if self.horizon not in ("infinite", "finite"):
+            _fail(f"{prefix}.horizon", self.horizon, "use 'infinite' or 'finite'")
+        check_number(f"{prefix}.tolerance", self.tolerance, 0.0, 1e-3)
+        check_number(f"{prefix}.max_iterations", self.max_iterations, 0, 10000, integer=True)
+        if self.weights is not None:
+            self.weights.validate(paper.N_JOINTS, f"{prefix}.weights")
+        return self
+
+    def game(self, prefix="controller"):
+        """The LQGame of these settings (weights in the config's names on error)."""
+        if self.weights is None:
+            return games.preset_game(self.preset, self.alpha, self.n_players)
+        Q, L, R = self.weights.matrices()
+        try:
+            return games.game_from_weights([Q, L], R, self.alpha,
+                                           allow_indefinite=self.weights.allow_indefinite)
+        except an.GameSpecError as exc:
+            raise ConfigError(weights_message(str(exc), f"{prefix}.weights")) from None
+
+    def solve(self, duration):
+        """(game, solution): constant gains, or the DRE's K_i(t) over [0, duration].
+
+        Cached by the settings, so that rebuilding a loop does not solve again.
+        """
+        key = (repr(self), float(duration) if self.horizon == "finite" else None)
+        if key not in _SOLVED:
+            game = self.game()
+            if self.horizon == "finite":
+                sol = an.solve_nash_dre(game, duration)
+            else:
+                sol = an.solve_nash_care(game, tol=self.tolerance, max_iter=self.max_iterations)
+            _SOLVED[key] = (game, sol)
+        return _SOLVED[key]
+
+    def add_to(self, builder, inputs):
+        game, solution = self.solve(inputs.duration)
+        alpha = self.alpha * np.eye(inputs.n)
+        error = add_tracking_error(builder, inputs, alpha)
+        players = add_players(builder, error.e, solution, game.N)
+        torque = add_computed_torque(builder, inputs, inputs.vdot_desired,
+                                     [p.u for p in players])
+        logs = {"e": error.e, **{f"u{i + 1}": p.u for i, p in enumerate(players)}}
+        e0 = initial_error(error.D, inputs.trajectory, inputs.initial_state)
+        return ControllerOutputs(torque=torque, logs=logs, game=GameSetup(game, solution, e0),
+                                 includes_gravity=not inputs.gravity_by_hardware,
+                                 design_A_cl=solution.A_cl_at(0.0))
+
+    def equivalent_pd(self, duration=None):
+        """Per-joint (kp, kd) of the summed gains: kp = K_a + K_b alpha, kd = K_b with
+        sum_i K_i = [K_a, K_b] (the PD that tracks identically); ConfigError when the
+        gains couple joints."""
+        _, sol = self.solve(duration or 1.0)
+        if sol.time_varying:
+            raise ConfigError("controller.matched.horizon: 'finite' has no constant "
+                              "equivalent PD; use 'infinite'")
+        K = sum(sol.K)
+        n = K.shape[0]
+        Ka, Kb = K[:, :n], K[:, n:]
+        coupling = max(np.max(np.abs(Ka - np.diag(np.diag(Ka)))),
+                       np.max(np.abs(Kb - np.diag(np.diag(Kb)))))
+        if coupling > 1e-9 * max(1.0, np.max(np.abs(K))):
+            raise ConfigError(f"controller.matched: the game's gains couple joints (largest "
+                              f"off-diagonal {coupling:.3g}); a per-joint PD cannot match them")
+        return np.diag(Ka) + np.diag(Kb) * self.alpha, np.diag(Kb)

@@ -1,0 +1,150 @@
+"""The closed loop holding a posture: its equilibrium, Drake's linearisation there, and
+that equilibrium followed as a model error grows (no jumps between branches).
+
+With the exact model the loop holds q_des exactly; when the simulated arm differs from
+the controller's model it settles elsewhere (it sags), and that equilibrium is found by
+least squares on the plant's accelerations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy.optimize import least_squares
+
+import models
+from analysis import continuation, linearization as lin
+from systems import SmoothJointTrajectory
+
+from .closed_loop import build_closed_loop
+from .scenario import ArmModel
+
+RESIDUAL_TOL = 1e-9
+
+
+class NoEquilibrium(RuntimeError):
+    """No equilibrium near the guess, or one outside the joint limits (the message says)."""
+
+
+def _solve_equilibrium(loop, ctx, q_des, q_guess):
+    plant_ctx = loop.plant.GetMyMutableContextFromRoot(ctx)
+    n = loop.n
+
+    def vdot(q):
+        loop.plant.SetPositionsAndVelocities(plant_ctx, np.concatenate([q, np.zeros(n)]))
+        return loop.plant.EvalTimeDerivatives(plant_ctx).CopyToVector()[n:]
+
+    lim = loop.limits
+    starts = [np.asarray(q_guess, dtype=float)] if q_guess is not None else \
+        [q_des, 0.5 * (lim["lower"] + lim["upper"])]
+    best = None
+    for start in starts:
+        sol = least_squares(vdot, start, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        if best is None or np.max(np.abs(sol.fun)) < np.max(np.abs(best.fun)):
+            best = sol
+        if np.max(np.abs(sol.fun)) <= RESIDUAL_TOL:
+            break
+    if np.max(np.abs(best.fun)) > RESIDUAL_TOL:
+        raise NoEquilibrium(f"no equilibrium found (residual {np.max(np.abs(best.fun)):.3g})")
+    outside = (best.x < lim["lower"]) | (best.x > lim["upper"])
+    if np.any(outside):
+        k = int(np.argmax(outside))
+        raise NoEquilibrium(f"the equilibrium is outside the joint limits (joint "
+                            f"{models.ARM.short_names[k]} at {best.x[k]:.3f} rad)")
+    return best.x
+
+
+def equilibrium_loop(scenario, q_des=None, q_guess=None):
+    """The closed loop holding q_des (default: the home posture), at its equilibrium.
+
+    q_guess: where to look first (a neighbouring equilibrium when following a branch).
+    Returns (loop, context, x_eq); raises NoEquilibrium.
+    """
+    q_des = models.ARM.home if q_des is None else np.asarray(q_des, dtype=float)
+    loop = build_closed_loop(scenario, trajectory=SmoothJointTrajectory.constant(q_des),
+                             log=False)
+    ctx = loop.diagram.CreateDefaultContext()
+    q = q_des
+    if not scenario.exact_model:
+        q = _solve_equilibrium(loop, ctx, q_des, q_guess)
+    x = np.concatenate([q, np.zeros(loop.n)])
+    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(ctx), x)
+    return loop, ctx, x
+
+
+def linearized_loop(scenario, q_des=None, q_guess=None):
+    """(A_e, verdict, x_eq): Drake's Linearize of the loop at its equilibrium, in the
+    error coordinates of eqs. (2)-(3)."""
+    loop, ctx, x = equilibrium_loop(scenario, q_des, q_guess)
+    idx = lin.state_indices(loop.diagram, ctx, loop.plant)
+    A_e, _ = lin.linearize_error_dynamics(loop.diagram, ctx, idx,
+                                          scenario.controller.alpha * np.eye(loop.n))
+    return A_e, lin.verdict(A_e), x
+
+
+def interpolated(scenario, t):
+    """The scenario with its model errors scaled by t (0: exact model, 1: as configured)."""
+    def mix(m):
+        return ArmModel(mass_scale=1.0 + t * (m.mass_scale - 1.0), payload_kg=t * m.payload_kg)
+    return dataclasses.replace(scenario, plant=mix(scenario.plant),
+                               controller_model=mix(scenario.controller_model))
+
+
+def with_plant(scenario, **changes):
+    return dataclasses.replace(scenario, plant=dataclasses.replace(scenario.plant, **changes))
+
+
+def offset_from_home(q):
+    return float(np.max(np.abs(np.asarray(q) - models.ARM.home)))
+
+
+def stable_at(scenario, q_guess=None):
+    """(stable, q_eq): Drake's verdict at the equilibrium found near q_guess."""
+    try:
+        _, v, x = linearized_loop(scenario, q_guess=q_guess)
+        return v.stable, x[:len(x) // 2]
+    except NoEquilibrium:
+        return False, None
+
+
+def failure_reason(scenario, q_guess):
+    try:
+        return linearized_loop(scenario, q_guess=q_guess)[1].text()
+    except NoEquilibrium as exc:
+        return str(exc)
+
+
+def branch_point(make, nominal, value, A_cl):
+    """Drake's linearisation at `value`, on the equilibrium branch followed from nominal.
+
+    make(v): the scenario at model error v. Returns a dict: stable, spectral_abscissa,
+    eigenvalue_shift (from A_cl), equilibrium_offset_rad; or stable False and a note.
+    """
+    def found(v, guess):
+        try:
+            loop_x = equilibrium_loop(make(v), q_guess=guess)[2]
+            return True, loop_x[:len(loop_x) // 2]
+        except NoEquilibrium:
+            return False, None
+    spacing = "linear" if nominal == 0.0 else "geometric"
+    reached, bracketed, q = continuation.follow_branch(found, nominal, value, spacing=spacing,
+                                                       steps=8)
+    if bracketed:
+        return dict(stable=False, note=f"the branch ends at {reached:.4g}: "
+                                       + failure_reason(make(value), q))
+    A_m, v_m, x_m = linearized_loop(make(float(value)), q_guess=q)
+    return dict(stable=v_m.stable, spectral_abscissa=v_m.spectral_abscissa,
+                eigenvalue_shift=lin.eigenvalue_distance(A_m, A_cl),
+                equilibrium_offset_rad=offset_from_home(x_m[:len(x_m) // 2]))
+
+
+def margin(make, lo, hi, spacing, max_sag=None):
+    """follow_branch on Drake's verdict; with max_sag, the held posture must also stay
+    within max_sag rad of q_des. Returns (value, bracketed, q_eq)."""
+    def evaluate(value, guess):
+        ok, q = stable_at(make(value), guess)
+        if ok and max_sag is not None:
+            ok = offset_from_home(q) <= max_sag
+        return ok, q
+    return continuation.follow_branch(evaluate, lo, hi, spacing=spacing)

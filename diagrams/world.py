@@ -1,0 +1,49 @@
+"""The simulated world: Baxter's arm (the true one, with its model errors) and the scene."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pydrake.geometry import CollisionFilterDeclaration, SceneGraph
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
+from pydrake.multibody.tree import BodyIndex, ModelInstanceIndex
+
+import models
+
+
+@dataclass
+class World:
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    arm: ModelInstanceIndex
+    scene: ModelInstanceIndex
+
+
+def arm_plant(model, gravity=True, time_step=0.0):
+    """A standalone, finalised arm plant with an ArmModel's errors (a controller's model,
+    or the robot's own model of itself); gravity False switches its gravity off."""
+    plant = MultibodyPlant(time_step)
+    arm = models.add_baxter_arm(plant, mass_scale=model.mass_scale, payload_kg=model.payload_kg)
+    if not gravity:
+        plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    plant.Finalize()
+    return plant, arm
+
+
+def add_welded_world(builder, scenario):
+    """The true arm and the scene (block welded) in a plant made from plant_config.
+
+    This is the rigid-body model (1) with no contact: the block is welded and the arm's
+    own cylinders overlap at the joints, so every collision is filtered out.
+    """
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    plant.set_name("baxter")
+    arm = models.add_baxter_arm(plant, mass_scale=scenario.plant.mass_scale,
+                                payload_kg=scenario.plant.payload_kg)
+    scene = models.add_pick_and_place_scene(plant)
+    plant.Finalize()
+    everything = plant.CollectRegisteredGeometries(
+        [plant.get_body(BodyIndex(i)) for i in range(plant.num_bodies())])
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeWithin(everything))
+    return World(plant, scene_graph, arm, scene)

@@ -58,6 +58,15 @@ def linearize_error_dynamics(system, context, plant_state_idx, alpha, tol=1e-6):
     return T @ Ax @ np.linalg.inv(T), Ax
 
 
+def linearize_all(system, context, tol=1e-6):
+    """Drake's Linearize of a continuous closed loop at an equilibrium: its A over every
+    continuous state."""
+    lin = Linearize(system, context, input_port_index=InputPortSelection.kNoInput,
+                    output_port_index=OutputPortSelection.kNoOutput,
+                    equilibrium_check_tolerance=tol)
+    return lin.A()
+
+
 def taylor_error_dynamics(system, context, plant_state_idx, alpha):
     """FirstOrderTaylorApproximation at any (non-equilibrium) point, in error coordinates."""
     aff = FirstOrderTaylorApproximation(system, context,
@@ -118,3 +127,55 @@ def decrease_check(values, floor):
     dv = np.diff(v)[keep]
     largest = float(np.max(dv)) if dv.size else float("-inf")
     return bool(dv.size and largest < 0), largest, int(dv.size)
+
+
+def discrete_state(context):
+    """The context's discrete state, every group concatenated in order."""
+    xd = context.get_discrete_state()
+    return np.concatenate([xd.get_vector(i).CopyToVector()
+                           for i in range(xd.num_groups())]) if xd.num_groups() else np.zeros(0)
+
+
+def set_discrete_state(context, x):
+    xd = context.get_mutable_discrete_state()
+    start = 0
+    for i in range(xd.num_groups()):
+        size = xd.get_vector(i).size()
+        context.SetDiscreteState(i, x[start:start + size])
+        start += size
+
+
+def discrete_update(system, context, x=None):
+    """x_(k+1) of the system's unique periodic discrete update from x (default: the
+    context's), all groups concatenated."""
+    ctx = context.Clone()
+    if x is not None:
+        set_discrete_state(ctx, np.asarray(x))
+    nxt = system.EvalUniquePeriodicDiscreteUpdate(ctx)
+    return np.concatenate([nxt.get_vector(i).CopyToVector() for i in range(nxt.num_groups())])
+
+
+def discrete_update_jacobian(system, context):
+    """d x_(k+1) / d x_k of Drake's own discrete update, by AutoDiffXd.
+
+    Drake's Linearize takes a difference-equation system only (one discrete state
+    group); a loop of a discrete plant and discrete sensors, holds or delays has one
+    group per system, so this differentiates the same update the Simulator steps,
+    through Drake's scalar conversion of the whole diagram.
+    """
+    from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
+
+    ad = system.ToAutoDiffXd()
+    ctx = ad.CreateDefaultContext()
+    ctx.SetTime(context.get_time())
+    x = discrete_state(context)
+    xa = InitializeAutoDiff(x).ravel()
+    xd = ctx.get_mutable_discrete_state()
+    start = 0
+    for i in range(xd.num_groups()):
+        size = xd.get_vector(i).size()
+        xd.get_mutable_vector(i).SetFromVector(xa[start:start + size])
+        start += size
+    nxt = ad.EvalUniquePeriodicDiscreteUpdate(ctx)
+    y = np.concatenate([nxt.get_vector(i).CopyToVector() for i in range(nxt.num_groups())])
+    return ExtractGradient(y)

@@ -7,7 +7,8 @@ and `twin` (the hardware slot), `world`, `task` (the planned pick-and-place),
 """
 
 from .closed_loop import ClosedLoop, build_closed_loop, initial_state
-from .controllers import GameWeights, InverseDynamicsPD, Nash
+from .controllers import (GameWeights, InverseDynamicsPD, Nash, NashIntegral, PDGravity,
+                          TeamLQR)
 from .hardware import Hardware
 from .scenario import ArmModel, Scenario, dump_scenario, load_scenario
 from .simulate import RunStatus, SimulationResult, make_simulator, run_loop, simulate
@@ -15,6 +16,6 @@ from .task import Plan, PlanningError, plan_pick_and_place
 from .yaml_schema import ConfigError
 
 __all__ = ["ClosedLoop", "build_closed_loop", "initial_state", "GameWeights",
-           "InverseDynamicsPD", "Nash", "Hardware", "ArmModel", "Scenario", "dump_scenario",
+           "InverseDynamicsPD", "Nash", "NashIntegral", "PDGravity", "TeamLQR", "Hardware", "ArmModel", "Scenario", "dump_scenario",
            "load_scenario", "RunStatus", "SimulationResult", "make_simulator", "run_loop",
            "simulate", "Plan", "PlanningError", "plan_pick_and_place", "ConfigError"]

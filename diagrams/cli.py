@@ -93,6 +93,7 @@ def cmd_run(args):
     from diagrams import build_closed_loop, run_loop
     from diagrams.metrics import compute_metrics
     from diagrams.output_dir import StagedOutput
+    from diagrams.simulate import add_ideal_run
     from diagrams.outputs import write_outputs
 
     cfg = _scenario(args)
@@ -106,6 +107,9 @@ def cmd_run(args):
         loop = build_closed_loop(cfg, meshcat=meshcat)
         result = run_loop(loop, progress=_progress())
         result.metrics = compute_metrics(result)
+        if cfg.hardware is not None:
+            print("  and the same scenario on the ideal arm, for comparison", flush=True)
+        add_ideal_run(result)
         write_outputs(result, staged.stage, replay=meshcat is not None)
         staged.commit()
     m = result.metrics
@@ -154,6 +158,32 @@ def cmd_solve(args):
     if not report["certificate"]["ok"]:
         print("baxter-nash solve: the Nash certificate fails (see above)", file=sys.stderr)
         return EXIT_NOT_FINE
+    return EXIT_OK
+
+
+def cmd_compare(args):
+    from diagrams import compare
+    from diagrams.output_dir import StagedOutput
+
+    cmp = compare.load_comparison(args.config)
+    with StagedOutput(args.out, args.overwrite) as staged:
+        worlds = "ideal arm and twin" if cmp.hardware else "ideal arm"
+        print(f"baxter-nash compare: {len(cmp.controllers)} controllers on the {worlds}",
+              flush=True)
+        rows, runs = compare.run_comparison(cmp, progress=lambda r: print(
+            f"  {r['controller']} ({r['world']}): RMS {r['tracking_error_rms_rad'] or float('nan'):.3g} "
+            f"rad, final {r['final_error_max_rad']:.3g} rad", flush=True))
+        margins = None
+        if not args.no_margins:
+            print("  margins (model errors, delay) of each design on the ideal arm", flush=True)
+            margins = {name: compare.margins_of(c, cmp.base())
+                       for name, c in zip(cmp.names(), cmp.controllers)}
+        compare.write_outputs(cmp, rows, runs, staged.stage, margins)
+        staged.commit()
+    print(compare.markdown(rows))
+    if margins:
+        print(compare.margins_markdown(margins))
+    print(f"wrote {staged.target}: comparison.csv, comparison.md, figures/")
     return EXIT_OK
 
 
@@ -230,6 +260,17 @@ def build_parser():
     p.add_argument("--equilibria", action="store_true", help="also list every equilibrium found")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("compare", help="run every listed controller on the same scenario "
+                                       "(ideal arm, and the twin with a hardware section)")
+    p.add_argument("--config", default="scenarios/compare.yaml",
+                   help="comparison YAML: a scenario plus controllers: [...]")
+    p.add_argument("--out", default="outputs/compare", help="output directory")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier baxter-nash output in --out")
+    p.add_argument("--no-margins", action="store_true",
+                   help="skip the model-error and delay margins")
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("info", help="summary of the arm model")
     p.set_defaults(func=cmd_info)

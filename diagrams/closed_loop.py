@@ -12,6 +12,7 @@ The diagram keeps named subsystems and exports `state` (the arm's [q; v]), `desi
 
 from __future__ import annotations
 
+import dataclasses
 import typing
 from dataclasses import dataclass
 
@@ -29,7 +30,7 @@ from .controllers import ControllerInputs, ControllerOutputs
 from .replay import Visualization, add_visualization
 from .scenario import Scenario
 from .task import Plan, plan_pick_and_place
-from .twin import add_command_path
+from .twin import Sensing, add_command_path, add_friction, add_sensing
 from .world import add_welded_world, arm_plant
 from .yaml_schema import ConfigError
 
@@ -43,6 +44,7 @@ class ClosedLoop:
     scene_graph: SceneGraph
     arm: ModelInstanceIndex
     controller_model: MultibodyPlant
+    controller_model_with_gravity: MultibodyPlant
     controller: ControllerOutputs
     loggers: dict                    # name -> VectorLogSink
     trajectory: SmoothJointTrajectory
@@ -50,6 +52,7 @@ class ClosedLoop:
     scenario: Scenario
     x0: np.ndarray
     limits: dict                     # the simulated arm's, models.arm_limits
+    sensing: Sensing
     visualization: typing.Optional[Visualization] = None   # when recording a replay
 
     @property
@@ -95,13 +98,22 @@ def _add_desired(builder, trajectory):
     return _Desired(source.desired, *(split.get_output_port(i) for i in range(3)))
 
 
-def _controller_inputs(scenario, desired, state, trajectory, model, limits, x0):
+def _controller_inputs(scenario, desired, state, trajectory, models_, limits, x0):
     hw = scenario.hardware
+    age, command = hw.latency_samples() if hw else (0.0, 0.0)
+    model, with_gravity = models_
+
+    def make_model(gravity=True, damping=True):
+        config = scenario.controller_model if damping else dataclasses.replace(
+            scenario.controller_model, damping_scale=0.0)
+        return arm_plant(config, scenario.seed, gravity=gravity)[0]
     return ControllerInputs(
         state=state, desired=desired.stacked, q_desired=desired.q, v_desired=desired.v,
         vdot_desired=desired.vdot, trajectory=trajectory, model=model,
+        model_with_gravity=with_gravity, make_model=make_model,
         effort_limits=limits["effort"], gravity_by_hardware=bool(hw and hw.gravity_by_robot),
-        control_period=0.0, latency=0.0, initial_state=x0, duration=scenario.duration)
+        control_period=hw.control_period if hw else 0.0, measurement_age=age,
+        command_latency=command, initial_state=x0, duration=scenario.duration)
 
 
 def _check_gravity(scenario, outputs):
@@ -140,24 +152,36 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
     check_trajectory(trajectory, limits["lower"], limits["upper"])
     desired = _add_desired(builder, trajectory)
     hw = scenario.hardware
-    model, _ = arm_plant(scenario.controller_model, gravity=not (hw and hw.gravity_by_robot))
+    with_gravity, _ = arm_plant(scenario.controller_model, scenario.seed)
+    model = with_gravity
+    if hw and hw.gravity_by_robot:
+        model, _ = arm_plant(scenario.controller_model, scenario.seed, gravity=False)
     state = world.plant.get_state_output_port(world.arm)
     x0 = initial_state(scenario, trajectory)
-    inputs = _controller_inputs(scenario, desired, state, trajectory, model, limits, x0)
+    n = world.plant.num_velocities()
+    sensing = add_sensing(builder, hw, state, n, x0[:n])
+    measured = sensing.measured
+    inputs = _controller_inputs(scenario, desired, measured, trajectory, (model, with_gravity),
+                                limits, x0)
     outputs = scenario.controller.add_to(builder, inputs)
     _check_gravity(scenario, outputs)
-    path = add_command_path(builder, hw, outputs.torque, state, scenario.plant, limits["effort"])
+    path = add_command_path(builder, hw, outputs.torque, state, scenario.plant, limits["effort"],
+                            scenario.seed, scenario.plant_config.time_step)
     builder.Connect(path.applied, world.plant.get_actuation_input_port(world.arm))
+    friction = add_friction(builder, hw, state, world.plant, world.arm,
+                            scenario.plant_config.time_step, models.ARM.short_names, x0[:n])
     for name, port in (("state", state), ("desired", desired.stacked),
                        ("torque", outputs.torque), ("applied_torque", path.applied)):
         builder.ExportOutput(port, name)
     loggers = {}
     if log:
         ports = {"state": state, "tau": outputs.torque, **outputs.logs}
-        if path.demanded is not outputs.torque:
-            ports["tau_demanded"] = path.demanded
-        if path.applied is not path.demanded:
-            ports["tau_applied"] = path.applied
+        optional = (("measured_state", measured, state), ("tau_held", path.held, outputs.torque),
+                    ("tau_demanded", path.demanded, path.held),
+                    ("tau_applied", path.applied, path.demanded))
+        ports.update({name: port for name, port, same in optional if port is not same})
+        if friction is not None:
+            ports["tau_friction"] = friction
         loggers = _add_loggers(builder, scenario.log_period, ports)
     visualization = None
     if meshcat is not None:
@@ -165,6 +189,7 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
     diagram = builder.Build()
     diagram.set_name(f"{type(scenario.controller).__name__.lower()}_pick_and_place")
     return ClosedLoop(diagram=diagram, plant=world.plant, scene_graph=world.scene_graph,
-                      arm=world.arm, controller_model=model, controller=outputs,
+                      arm=world.arm, controller_model=model,
+                      controller_model_with_gravity=with_gravity, controller=outputs,
                       loggers=loggers, trajectory=trajectory, plan=plan, scenario=scenario,
-                      x0=x0, limits=limits, visualization=visualization)
+                      x0=x0, limits=limits, sensing=sensing, visualization=visualization)

@@ -18,7 +18,7 @@ from analysis import continuation, linearization as lin
 from systems import SmoothJointTrajectory
 
 from .closed_loop import build_closed_loop
-from .scenario import ArmModel
+from .controllers import Nash
 
 RESIDUAL_TOL = 1e-9
 
@@ -27,66 +27,92 @@ class NoEquilibrium(RuntimeError):
     """No equilibrium near the guess, or one outside the joint limits (the message says)."""
 
 
-def _solve_equilibrium(loop, ctx, q_des, q_guess):
-    plant_ctx = loop.plant.GetMyMutableContextFromRoot(ctx)
+def _rest_residual(loop, ctx):
+    """(residual(u), unknowns at ctx): at rest (v = 0) the loop's derivatives but q' as a
+    function of u = [q; the controller's continuous states (integrators)]."""
     n = loop.n
+    idx = lin.state_indices(loop.diagram, ctx, loop.plant)
+    size = ctx.num_continuous_states()
+    others = np.setdiff1d(np.arange(size), idx)
+    q_idx, v_idx = idx[:n], idx[n:]
+    keep = np.concatenate([v_idx, others])
 
-    def vdot(q):
-        loop.plant.SetPositionsAndVelocities(plant_ctx, np.concatenate([q, np.zeros(n)]))
-        return loop.plant.EvalTimeDerivatives(plant_ctx).CopyToVector()[n:]
+    def residual(u):
+        x = np.zeros(size)
+        x[q_idx], x[others] = u[:n], u[n:]
+        ctx.SetContinuousState(x)        # (not a held mutable vector: that skips Drake's
+        return loop.diagram.EvalTimeDerivatives(ctx).CopyToVector()[keep]   # cache reset)
+    start = ctx.get_continuous_state_vector().CopyToVector()
+    return residual, np.concatenate([start[q_idx], start[others]]), (q_idx, others)
 
+
+def _solve_equilibrium(loop, ctx, q_des, q_guess):
+    """The rest posture (and controller states) where every derivative vanishes."""
+    residual, u0, (q_idx, others) = _rest_residual(loop, ctx)
+    n = loop.n
     lim = loop.limits
     starts = [np.asarray(q_guess, dtype=float)] if q_guess is not None else \
         [q_des, 0.5 * (lim["lower"] + lim["upper"])]
     best = None
     for start in starts:
-        sol = least_squares(vdot, start, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        u = np.concatenate([start[:n], np.asarray(start[n:]) if len(start) > n else u0[n:]])
+        sol = least_squares(residual, u, xtol=1e-15, ftol=1e-15, gtol=1e-15)
         if best is None or np.max(np.abs(sol.fun)) < np.max(np.abs(best.fun)):
             best = sol
         if np.max(np.abs(sol.fun)) <= RESIDUAL_TOL:
             break
     if np.max(np.abs(best.fun)) > RESIDUAL_TOL:
         raise NoEquilibrium(f"no equilibrium found (residual {np.max(np.abs(best.fun)):.3g})")
-    outside = (best.x < lim["lower"]) | (best.x > lim["upper"])
+    q = best.x[:n]
+    outside = (q < lim["lower"]) | (q > lim["upper"])
     if np.any(outside):
         k = int(np.argmax(outside))
         raise NoEquilibrium(f"the equilibrium is outside the joint limits (joint "
-                            f"{models.ARM.short_names[k]} at {best.x[k]:.3f} rad)")
+                            f"{models.ARM.short_names[k]} at {q[k]:.3f} rad)")
+    residual(best.x)          # leave the context at the equilibrium
     return best.x
 
 
 def equilibrium_loop(scenario, q_des=None, q_guess=None):
     """The closed loop holding q_des (default: the home posture), at its equilibrium.
 
-    q_guess: where to look first (a neighbouring equilibrium when following a branch).
-    Returns (loop, context, x_eq); raises NoEquilibrium.
+    q_guess: where to look first (a neighbouring equilibrium when following a branch:
+    the posture, then the controller's states). Returns (loop, context, u_eq) with
+    u_eq = [q; controller states]; raises NoEquilibrium.
     """
     q_des = models.ARM.home if q_des is None else np.asarray(q_des, dtype=float)
     loop = build_closed_loop(scenario, trajectory=SmoothJointTrajectory.constant(q_des),
                              log=False)
     ctx = loop.diagram.CreateDefaultContext()
-    q = q_des
-    if not scenario.exact_model:
-        q = _solve_equilibrium(loop, ctx, q_des, q_guess)
-    x = np.concatenate([q, np.zeros(loop.n)])
-    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(ctx), x)
-    return loop, ctx, x
+    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(ctx),
+                                         np.concatenate([q_des, np.zeros(loop.n)]))
+    if scenario.exact_model:
+        return loop, ctx, np.concatenate([q_des, np.zeros(ctx.num_continuous_states()
+                                                           - 2 * loop.n)])
+    return loop, ctx, _solve_equilibrium(loop, ctx, q_des, q_guess)
 
 
 def linearized_loop(scenario, q_des=None, q_guess=None):
-    """(A_e, verdict, x_eq): Drake's Linearize of the loop at its equilibrium, in the
-    error coordinates of eqs. (2)-(3)."""
-    loop, ctx, x = equilibrium_loop(scenario, q_des, q_guess)
-    idx = lin.state_indices(loop.diagram, ctx, loop.plant)
-    A_e, _ = lin.linearize_error_dynamics(loop.diagram, ctx, idx,
-                                          scenario.controller.alpha * np.eye(loop.n))
-    return A_e, lin.verdict(A_e), x
+    """(A, verdict, u_eq): Drake's Linearize of the loop at its equilibrium, for the
+    paper's Nash law in the error coordinates of eqs. (2)-(3), for any other controller
+    over all the loop's continuous states (the verdict needs only the eigenvalues)."""
+    loop, ctx, u = equilibrium_loop(scenario, q_des, q_guess)
+    if isinstance(scenario.controller, Nash) and ctx.num_continuous_states() == 2 * loop.n:
+        idx = lin.state_indices(loop.diagram, ctx, loop.plant)
+        A, _ = lin.linearize_error_dynamics(loop.diagram, ctx, idx,
+                                            scenario.controller.alpha * np.eye(loop.n))
+    else:
+        A = lin.linearize_all(loop.diagram, ctx)
+    return A, lin.verdict(A), u
 
 
 def interpolated(scenario, t):
     """The scenario with its model errors scaled by t (0: exact model, 1: as configured)."""
     def mix(m):
-        return ArmModel(mass_scale=1.0 + t * (m.mass_scale - 1.0), payload_kg=t * m.payload_kg)
+        return dataclasses.replace(m, mass_scale=1.0 + t * (m.mass_scale - 1.0),
+                                   payload_kg=t * m.payload_kg,
+                                   link_perturbation=t * m.link_perturbation,
+                                   damping_scale=1.0 + t * (m.damping_scale - 1.0))
     return dataclasses.replace(scenario, plant=mix(scenario.plant),
                                controller_model=mix(scenario.controller_model))
 
@@ -95,15 +121,17 @@ def with_plant(scenario, **changes):
     return dataclasses.replace(scenario, plant=dataclasses.replace(scenario.plant, **changes))
 
 
-def offset_from_home(q):
-    return float(np.max(np.abs(np.asarray(q) - models.ARM.home)))
+def offset_from_home(u):
+    """How far the held posture (the first n entries of u) is from the home posture."""
+    n = models.ARM.n_joints
+    return float(np.max(np.abs(np.asarray(u)[:n] - models.ARM.home)))
 
 
 def stable_at(scenario, q_guess=None):
-    """(stable, q_eq): Drake's verdict at the equilibrium found near q_guess."""
+    """(stable, u_eq): Drake's verdict at the equilibrium found near q_guess."""
     try:
-        _, v, x = linearized_loop(scenario, q_guess=q_guess)
-        return v.stable, x[:len(x) // 2]
+        _, v, u = linearized_loop(scenario, q_guess=q_guess)
+        return v.stable, u
     except NoEquilibrium:
         return False, None
 
@@ -123,8 +151,7 @@ def branch_point(make, nominal, value, A_cl):
     """
     def found(v, guess):
         try:
-            loop_x = equilibrium_loop(make(v), q_guess=guess)[2]
-            return True, loop_x[:len(loop_x) // 2]
+            return True, equilibrium_loop(make(v), q_guess=guess)[2]
         except NoEquilibrium:
             return False, None
     spacing = "linear" if nominal == 0.0 else "geometric"
@@ -133,10 +160,10 @@ def branch_point(make, nominal, value, A_cl):
     if bracketed:
         return dict(stable=False, note=f"the branch ends at {reached:.4g}: "
                                        + failure_reason(make(value), q))
-    A_m, v_m, x_m = linearized_loop(make(float(value)), q_guess=q)
+    A_m, v_m, u_m = linearized_loop(make(float(value)), q_guess=q)
     return dict(stable=v_m.stable, spectral_abscissa=v_m.spectral_abscissa,
                 eigenvalue_shift=lin.eigenvalue_distance(A_m, A_cl),
-                equilibrium_offset_rad=offset_from_home(x_m[:len(x_m) // 2]))
+                equilibrium_offset_rad=offset_from_home(u_m))
 
 
 def margin(make, lo, hi, spacing, max_sag=None):

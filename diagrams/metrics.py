@@ -45,7 +45,9 @@ def saturated(result):
 
 
 def _per_joint(values):
-    return dict(zip(models.ARM.short_names, np.asarray(values, dtype=float).tolist()))
+    """{joint: value}, None where the value is undefined (a window the run never reached)."""
+    return {k: (float(v) if np.isfinite(v) else None)
+            for k, v in zip(models.ARM.short_names, np.asarray(values, dtype=float))}
 
 
 def _tracking(result):
@@ -94,8 +96,8 @@ def _game(result):
 
 def _spectral_abscissa(result):
     """The design's closed-loop abscissa, and which model it belongs to."""
-    A = result.loop.controller.design_A_cl
-    design = None if A is None else an.spectral_abscissa(A)
+    d = result.loop.controller.design
+    design = None if d is None else an.spectral_abscissa(d.A_cl)
     exact = result.scenario.exact_model and result.scenario.hardware is None
     return {"design": design,
             "design_model": "the controller's error system with its gains (nominal model)",

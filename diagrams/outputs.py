@@ -37,7 +37,7 @@ def write_outputs(result, out_dir, replay=False):
     for name, write in steps:
         _writing(name, lambda: write(out / name))
         paths.append(out / name)
-    paths += _writing("figures", lambda: make_figures(result, out / "figures"))
+    paths += _writing("figures", lambda: make_figures(result, out / "figures", result.ideal))
     if replay:
         paths.append(_writing("replay.html",
                               lambda: finish_replay(result.loop, result, out / "replay.html")))

@@ -13,8 +13,11 @@ import dataclasses
 import typing
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
+
+import models
 
 from .controllers import CONTROLLERS, Controller, Nash
 from .controllers.nash import check_number
@@ -28,15 +31,42 @@ PAYLOAD_MAX_KG = 200.0
 
 @dataclass
 class ArmModel:
-    """How a Baxter model departs from the manufacturer's figures."""
+    """How a Baxter model departs from the manufacturer's figures.
 
-    mass_scale: float = 1.0     # every link's mass and inertia times this
-    payload_kg: float = 0.0     # a sphere of this mass welded at the gripper point
+    mass_scale: every link's mass and inertia times this. payload_kg: a solid sphere
+    of this mass welded at the gripper point. link_perturbation: a relative level by
+    which each link's mass, rotational inertia and centre of mass are perturbed at
+    random (drawn from the scenario's seed; see `link_changes`). damping_scale: the
+    joints' damping (the URDF's 0.7 N m s/rad) times this.
+    """
+
+    mass_scale: float = 1.0
+    payload_kg: float = 0.0
+    link_perturbation: float = 0.0
+    damping_scale: float = 1.0
 
     def validate(self, prefix):
         check_number(f"{prefix}.mass_scale", self.mass_scale, *MASS_SCALE_RANGE)
         check_number(f"{prefix}.payload_kg", self.payload_kg, 0.0, PAYLOAD_MAX_KG,
                      low_open=False)
+        check_number(f"{prefix}.link_perturbation", self.link_perturbation, 0.0, 0.5,
+                     low_open=False)
+        check_number(f"{prefix}.damping_scale", self.damping_scale, 0.0, 100.0, low_open=False)
+
+    def link_changes(self, seed, stream):
+        """{link: models.LinkChange} drawn at this level from (seed, stream): mass and
+        inertia factors 1 + level N(0, 1) (at least 0.5), and the centre of mass moved
+        by level |com| N(0, I/3) in the link frame. Empty at level 0."""
+        if not self.link_perturbation:
+            return {}
+        rng = np.random.default_rng([seed, stream])
+        level = self.link_perturbation
+        changes = {}
+        for name, com in zip(models.ARM.link_names, models.ARM.link_coms):
+            m, i = np.maximum(0.5, 1.0 + level * rng.standard_normal(2))
+            offset = level * np.linalg.norm(com) * rng.standard_normal(3) / np.sqrt(3.0)
+            changes[name] = models.LinkChange(float(m), float(i), tuple(offset.tolist()))
+        return changes
 
 
 def _default_simulator():
@@ -44,8 +74,9 @@ def _default_simulator():
                            accuracy=1e-10, use_error_control=True)
 
 
-def _default_plant_config():
-    return MultibodyPlantConfig(time_step=0.0, discrete_contact_approximation="sap")
+def default_plant_config():
+    return MultibodyPlantConfig(time_step=0.0, discrete_contact_approximation="sap",
+                                use_sampled_output_ports=False)
 
 
 @dataclass
@@ -63,7 +94,7 @@ class Scenario:
     trajectory_duration: float = 20.0  # the desired motion, s (then it holds)
     log_period: float = 0.01         # s between logged samples
     simulator_config: SimulatorConfig = field(default_factory=_default_simulator)
-    plant_config: MultibodyPlantConfig = field(default_factory=_default_plant_config)
+    plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
 
     def validate(self):
         """Raise ConfigError naming the first bad field; returns self."""
@@ -74,6 +105,7 @@ class Scenario:
         self.controller.validate("controller")
         if self.hardware is not None:
             self.hardware.validate("hardware")
+            self._validate_rates()
         if self.world not in WORLDS:
             raise ConfigError(f"world: {self.world!r} is invalid; choose one of "
                               f"{', '.join(WORLDS)}")
@@ -98,9 +130,23 @@ class Scenario:
         if s.use_error_control:
             check_number("simulator_config.accuracy", s.accuracy, 1e-14, 0.1)
 
+    def _validate_rates(self):
+        h, step = self.hardware.control_period, self.plant_config.time_step
+        if h and step and abs(h - step) > 1e-12:
+            raise ConfigError(f"plant_config.time_step: {step!r} is invalid with "
+                              f"hardware.control_rate_hz {self.hardware.control_rate_hz:g}; a "
+                              f"discrete plant samples the command at its own step, so make it "
+                              f"the control period ({h:g} s) or 0 (continuous)")
+
     def _validate_plant_config(self):
-        check_number("plant_config.time_step", self.plant_config.time_step, 0.0, 0.01,
-                     low_open=False)
+        c = self.plant_config
+        check_number("plant_config.time_step", c.time_step, 0.0, 0.01, low_open=False)
+        if c.time_step and c.use_sampled_output_ports:
+            raise ConfigError("plant_config.use_sampled_output_ports: true is refused for a "
+                              "discrete plant; write false: the hardware's latencies and "
+                              "Drake's linearisation of the loop count every discrete state "
+                              "updating from the values before its instant, which a sampled "
+                              "plant breaks")
 
     @property
     def exact_model(self):

@@ -3,11 +3,13 @@ that stops a run leaving the joint limits or diverging, and the logs as arrays."
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import typing
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
@@ -56,6 +58,7 @@ class SimulationResult:
     loop: ClosedLoop = field(repr=False)
     J: typing.Optional[np.ndarray] = None
     metrics: dict = field(default_factory=dict)
+    ideal: typing.Optional["SimulationResult"] = field(default=None, repr=False)
 
     @property
     def e1(self):
@@ -76,19 +79,29 @@ class SimulationResult:
         return game.game.N if game is not None else 0
 
     def timeseries(self):
-        d = dict(t=self.t, q=self.q, v=self.v, q_des=self.q_des, v_des=self.v_des, **self.series)
+        """Every logged array by name (README lists them); on the twin also what the
+        controller saw (q_measured, v_measured) and what the arm got (tau_applied)."""
+        series = dict(self.series)
+        n = self.q.shape[1]
+        measured = series.pop("measured_state", None)
+        d = dict(t=self.t, q=self.q, v=self.v, q_des=self.q_des, v_des=self.v_des, **series)
+        if measured is not None:
+            d["q_measured"], d["v_measured"] = measured[:, :n], measured[:, n:]
         if self.J is not None:
             d["J"] = self.J
         return d
 
 
 def make_simulator(loop: ClosedLoop, x0=None):
-    """A Simulator of the loop from x0 (default: the scenario's initial state)."""
+    """A Simulator of the loop from x0 (default: the scenario's initial state), its
+    random sources seeded from the scenario's seed and its sensors at rest at x0."""
     sim = Simulator(loop.diagram)
     ApplySimulatorConfig(loop.scenario.simulator_config, sim)
     ctx = sim.get_mutable_context()
-    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(ctx),
-                                         loop.x0 if x0 is None else x0)
+    x0 = loop.x0 if x0 is None else x0
+    loop.diagram.SetRandomContext(ctx, RandomGenerator(loop.scenario.seed))
+    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(ctx), x0)
+    loop.sensing.initialize(ctx, x0)
     return sim
 
 
@@ -173,3 +186,26 @@ def simulate(scenario: Scenario, meshcat=None, progress=None):
     result = run_loop(loop, progress)
     result.metrics = compute_metrics(result)
     return result
+
+
+def ideal_of(scenario: Scenario):
+    """The same scenario and seed on the ideal arm: no hardware slot, the simulated arm
+    equal to the controller's model, a continuous plant (the paper's "simulated")."""
+    from .scenario import default_plant_config
+    return dataclasses.replace(scenario, hardware=None, plant=scenario.controller_model,
+                               plant_config=default_plant_config())
+
+
+def add_ideal_run(result):
+    """On the twin, also run the ideal arm; kept as `ideal` and in the metrics under
+    "ideal" (nothing on the ideal arm itself). Returns the result."""
+    if result.scenario.hardware is not None:
+        result.ideal = simulate(ideal_of(result.scenario))
+        result.metrics["ideal"] = {k: v for k, v in result.ideal.metrics.items()
+                                   if k not in ("config", "versions", "schema")}
+    return result
+
+
+def simulate_with_ideal(scenario: Scenario, meshcat=None, progress=None):
+    """simulate(), and on the twin also the ideal run (`add_ideal_run`)."""
+    return add_ideal_run(simulate(scenario, meshcat=meshcat, progress=progress))

@@ -25,7 +25,8 @@ from analysis import linearization as lin
 from . import equilibrium as eq
 from .closed_loop import build_closed_loop
 from .controllers import Nash
-from .scenario import ArmModel
+from .scenario import ArmModel, default_plant_config
+from .sampled_stability import twin_section
 from .simulate import simulate
 from .yaml_schema import ConfigError
 
@@ -42,8 +43,9 @@ def _infinite(scenario):
 
 
 def _exact(scenario):
+    """The scenario's game on the ideal, exactly modelled, continuous arm."""
     return dataclasses.replace(_infinite(scenario), plant=ArmModel(), controller_model=ArmModel(),
-                               hardware=None)
+                               hardware=None, plant_config=default_plant_config())
 
 
 def _equilibrium_section(exact, A_cl):
@@ -95,11 +97,12 @@ def _lyapunov_section(run, setup):
 
 
 def _configured_section(scenario, A_cl):
-    config = dataclasses.replace(_infinite(scenario), hardware=None)
+    config = dataclasses.replace(_infinite(scenario), hardware=None,
+                                 plant_config=default_plant_config())
     try:
         A_m, v_m, x_m = eq.linearized_loop(config)
         out = dict(verdict=v_m.text(), stable=v_m.stable, spectral_abscissa=v_m.spectral_abscissa,
-                   equilibrium_offset_rad=eq.offset_from_home(x_m[:len(x_m) // 2]),
+                   equilibrium_offset_rad=eq.offset_from_home(x_m),
                    offending=[[z.real, z.imag] for z in v_m.offending])
     except eq.NoEquilibrium as exc:
         out = dict(verdict=f"UNSTABLE: {exc}", stable=False)
@@ -142,7 +145,8 @@ def _margins_section(exact, A_cl, samples):
 
 def stability_report(scenario, instants=(1.0, 4.0, 8.0, 12.0, 16.0, 19.0), margins=True,
                      samples=None):
-    """Every check of the module docstring, as a JSON-ready dict (see README)."""
+    """Every check of the module docstring, as a JSON-ready dict (see README); on the
+    twin also its sampled, delayed loop (diagrams.sampled_stability)."""
     scenario.validate()
     if not isinstance(scenario.controller, Nash):
         raise ConfigError(f"controller: the stability report linearises the Nash error system; "
@@ -160,6 +164,8 @@ def stability_report(scenario, instants=(1.0, 4.0, 8.0, 12.0, 16.0, 19.0), margi
     if margins:
         samples = samples or dict(mass_scale=[0.5, 1.05, 1.5, 2.0], payload_kg=[0.5, 1.0, 2.0])
         report["margins"] = _margins_section(exact, A_cl, samples)
+    if scenario.hardware is not None:
+        report["twin"] = twin_section(_infinite(scenario), setup.game, setup.solution)
     return report
 
 
@@ -222,7 +228,35 @@ def format_report(r):
         lines += _format_configured(r["configured_model_error"])
     if "margins" in r:
         lines += _format_margins(r["margins"])
+    if "twin" in r:
+        lines += _format_twin(r["twin"])
     return "\n".join(lines)
+
+
+def _format_twin(t):
+    lines = ["  The twin's sampled, delayed loop:"]
+    d = t.get("delay")
+    if d:
+        lines.append(f"    loop delay {1e3 * d['loop_delay_s']:.1f} ms ({d['loop_delay_periods']} periods "
+                     f"of {1e3 * d['control_period_s']:g} ms): predicted spectral radius "
+                     f"{d['predicted_spectral_radius']:.6f}")
+        lines.append(f"    largest delay kept stable (exact discretisation of the error system): "
+                     + (f"{d['largest_stable_delay_s']:.3f} s ({d['largest_stable_delay_periods']} "
+                        f"periods; spectral radius {d['spectral_radius_there']:.6f}, one period "
+                        f"beyond {d['spectral_radius_one_period_beyond']:.6f})"
+                        if d["largest_stable_delay_s"] is not None else "none (unstable at 0)"))
+    g = t["drake"]
+    if not g["applies"]:
+        lines.append(f"    Drake's linearisation does not apply: {g['reason']}")
+    else:
+        lines.append(f"    Drake's linearisation of the discrete-time loop ({g['method']}, "
+                     f"{g['states']} states): spectral radius {g['spectral_radius']:.6f}, "
+                     f"{'stable' if g['stable'] else 'UNSTABLE'}, slowest rate "
+                     f"{g['slowest_rate_per_s']:.4f} 1/s, held posture "
+                     f"{g['equilibrium_offset_rad']:.4f} rad off")
+        if g["left_out"]:
+            lines.append("    left out of the linearisation: " + "; ".join(g["left_out"]))
+    return lines
 
 
 def write_report(report, path):

@@ -19,11 +19,22 @@ class World:
     scene: ModelInstanceIndex
 
 
-def arm_plant(model, gravity=True, time_step=0.0):
+# Random streams of the scenario's seed (the initial error draws from the seed alone).
+TRUE_ARM_STREAM, MODEL_STREAM = 1, 2
+
+
+def add_arm(plant, model, seed, stream):
+    """The arm with an ArmModel's errors, its link perturbation drawn from (seed, stream)."""
+    return models.add_baxter_arm(plant, mass_scale=model.mass_scale, payload_kg=model.payload_kg,
+                                 link_changes=model.link_changes(seed, stream),
+                                 damping_scale=model.damping_scale)
+
+
+def arm_plant(model, seed=0, stream=MODEL_STREAM, gravity=True):
     """A standalone, finalised arm plant with an ArmModel's errors (a controller's model,
     or the robot's own model of itself); gravity False switches its gravity off."""
-    plant = MultibodyPlant(time_step)
-    arm = models.add_baxter_arm(plant, mass_scale=model.mass_scale, payload_kg=model.payload_kg)
+    plant = MultibodyPlant(0.0)
+    arm = add_arm(plant, model, seed, stream)
     if not gravity:
         plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     plant.Finalize()
@@ -38,8 +49,7 @@ def add_welded_world(builder, scenario):
     """
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     plant.set_name("baxter")
-    arm = models.add_baxter_arm(plant, mass_scale=scenario.plant.mass_scale,
-                                payload_kg=scenario.plant.payload_kg)
+    arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM)
     scene = models.add_pick_and_place_scene(plant)
     plant.Finalize()
     everything = plant.CollectRegisteredGeometries(

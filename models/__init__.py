@@ -35,6 +35,7 @@ class ArmDescription:
     gripper_frame: str       # tool centre point, the task's targets
     hand_frame: str
     link_names: tuple        # the links that carry mass
+    link_coms: tuple         # their centres of mass in the link frames, m
 
     @property
     def n_joints(self):
@@ -55,7 +56,8 @@ def _baxter_left_arm():
         # Baxter's usual "neutral" arm pose, above the table.
         home_q=(0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0),
         gripper_frame="left_gripper", hand_frame="left_hand",
-        link_names=tuple(link["name"] for link in table["link"]))
+        link_names=tuple(link["name"] for link in table["link"]),
+        link_coms=tuple(tuple(link["com"]) for link in table["link"]))
 
 
 ARM = _baxter_left_arm()
@@ -88,10 +90,13 @@ def _checked(path, what):
         raise ModelFileError(f"{what} model file {path} is corrupt: {exc}") from None
 
 
-def changed_inertia_urdf(tree, mass_scale=1.0, link_changes=None):
-    """The URDF text with every link's mass and inertia times mass_scale, and each link
-    in `link_changes` ({name: LinkChange}) changed as well."""
+def changed_inertia_urdf(tree, mass_scale=1.0, link_changes=None, damping_scale=1.0):
+    """The URDF text with every link's mass and inertia times mass_scale, each link in
+    `link_changes` ({name: LinkChange}) changed as well, and every joint's damping times
+    damping_scale."""
     link_changes = link_changes or {}
+    for dynamics in tree.getroot().iter("dynamics"):
+        dynamics.set("damping", repr(float(dynamics.get("damping")) * damping_scale))
     for link in tree.getroot().iter("link"):
         inertial = link.find("inertial")
         if inertial is None:
@@ -116,15 +121,19 @@ def _parser(plant):
     return parser
 
 
-def add_baxter_arm(plant, mass_scale=1.0, payload_kg=0.0, link_changes=None, arm=ARM):
+def add_baxter_arm(plant, mass_scale=1.0, payload_kg=0.0, link_changes=None, arm=ARM,
+                   damping_scale=1.0):
     """Add the left arm (welded to the world at its mount) to `plant`; its model instance.
 
     mass_scale multiplies every link's mass and inertia (a deliberately wrong model);
     link_changes ({link name: LinkChange}) perturbs single links; payload_kg welds a
-    solid sphere of that mass (radius 3 cm) at the gripper point.
+    solid sphere of that mass (radius 3 cm) at the gripper point; damping_scale
+    multiplies the joints' damping (the URDF's 0.7 N m s/rad, "toy numbers").
     """
     if not (np.isfinite(mass_scale) and mass_scale > 0):
         raise ValueError(f"mass_scale: must be a positive number, got {mass_scale}")
+    if not (np.isfinite(damping_scale) and damping_scale >= 0):
+        raise ValueError(f"damping_scale: must be a number >= 0, got {damping_scale}")
     unknown = set(link_changes or {}) - set(arm.link_names)
     if unknown:
         raise ValueError(f"link_changes: unknown links {sorted(unknown)}; the arm's links are "
@@ -133,8 +142,8 @@ def add_baxter_arm(plant, mass_scale=1.0, payload_kg=0.0, link_changes=None, arm
     tree = _checked(path, "arm")
     parser = _parser(plant)
     try:
-        if mass_scale != 1.0 or link_changes:
-            text = changed_inertia_urdf(tree, mass_scale, link_changes)
+        if mass_scale != 1.0 or link_changes or damping_scale != 1.0:
+            text = changed_inertia_urdf(tree, mass_scale, link_changes, damping_scale)
             instances = parser.AddModelsFromString(text, "urdf")
         else:
             instances = parser.AddModels(url=arm.url)

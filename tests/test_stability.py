@@ -106,7 +106,8 @@ def test_linearize_with_model_error_against_finite_differences():
     """A second method for the mismatched loop: central differences of the diagram's
     own derivatives at the equilibrium Drake's Linearize was taken about."""
     cfg = scenario(plant=ArmModel(payload_kg=0.3))
-    loop, ctx, x = eq.equilibrium_loop(cfg)
+    loop, ctx, u = eq.equilibrium_loop(cfg)
+    x = np.concatenate([u[:7], np.zeros(7)])
     diagram = loop.diagram
     idx = st.state_indices(diagram, ctx, loop.plant)
     A_e, A_x = st.linearize_error_dynamics(diagram, ctx, idx, cfg.controller.alpha * np.eye(7))

@@ -27,12 +27,15 @@ class ControllerInputs:
     state: [q; v] as the controller measures it (the plant's state on the ideal arm).
     desired: [q_des; v_des; vdot_des] stacked, and the three parts as their own ports.
     model: the controller's own plant (finalised; never the simulated one), with
-      gravity switched off when the robot adds its own gravity compensation.
+      gravity switched off when the robot adds its own gravity compensation;
+      model_with_gravity: the same model with gravity, always; make_model(gravity,
+      damping): a new plant of the same model, with or without gravity and joint damping.
     gravity_by_hardware: the robot adds g(q) to every command, so the controller's law
       must leave it out (its `model` already does).
     control_period: 0 for a continuous-time controller, else the sample period (s) at
       which the hardware holds its command.
-    latency: the known delay (s) from a measurement to the torque it causes.
+    measurement_age: how old (s) the measured state is at a control tick.
+    command_latency: how long (s) after a tick its command acts.
     """
 
     state: OutputPort
@@ -42,10 +45,13 @@ class ControllerInputs:
     vdot_desired: OutputPort
     trajectory: SmoothJointTrajectory
     model: MultibodyPlant
+    model_with_gravity: MultibodyPlant
+    make_model: typing.Callable      # (gravity=True, damping=True) -> another such plant
     effort_limits: np.ndarray
     gravity_by_hardware: bool
     control_period: float
-    latency: float
+    measurement_age: float
+    command_latency: float
     initial_state: np.ndarray
     duration: float
 
@@ -77,21 +83,46 @@ class ControllerOutputs:
     game: the game set-up, for game controllers (costs and their optima), else None.
     includes_gravity: whether `torque` contains g(q); a robot that adds its own
       gravity compensation refuses a controller that does (double compensation).
-    design_A_cl: the error dynamics the controller is designed for, e' = A_cl e, on its
-      nominal model (None when it has no linear design).
+    design: the linear error dynamics the controller is designed for, on its nominal
+      model (None when it has no linear design).
     """
 
     torque: OutputPort
     logs: dict = field(default_factory=dict)
     game: typing.Optional[GameSetup] = None
     includes_gravity: bool = True
-    design_A_cl: typing.Optional[np.ndarray] = None
+    design: typing.Optional["LinearDesign"] = None
 
 
-def pd_error_dynamics(kp, kd):
-    """A of e' = A e for e = [e1; e1'] under e1'' + kd e1' + kp e1 = 0, per joint."""
+@dataclass
+class LinearDesign:
+    """e' = A e + B w with the correction w = -K e: a controller's design, in its own
+    error coordinates (`labels`), on its nominal model."""
+
+    A: np.ndarray
+    B: np.ndarray
+    K: np.ndarray
+    labels: tuple = ()
+
+    @property
+    def A_cl(self):
+        return self.A - self.B @ self.K
+
+
+def pd_design(kp, kd, inertia=None, damping=None):
+    """The PD's design in e = [e1; e1']: e1'' = -(kp e1 + kd e1') for a computed-torque
+    PD (inertia None), or, for a PD acting on the arm directly, the same through M^-1
+    with the joints' own damping: e1'' = -M^-1 (kp e1 + (kd + D) e1')."""
     n = len(kp)
-    return np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(kp), -np.diag(kd)]])
+    I, Z = np.eye(n), np.zeros((n, n))
+    A = np.block([[Z, I], [Z, Z]])
+    B = np.vstack([Z, I])
+    gain = np.hstack([np.diag(kp), np.diag(kd)])
+    if inertia is not None:
+        M_inv = np.linalg.inv(inertia)
+        A[n:, n:] = -M_inv @ np.diag(damping)
+        gain = M_inv @ gain
+    return LinearDesign(A, B, gain)
 
 
 def initial_error(D, trajectory, x0):

@@ -7,10 +7,18 @@
 
 from __future__ import annotations
 
-from pydrake.systems.controllers import InverseDynamics
-from pydrake.systems.primitives import Multiplexer
+import dataclasses
+from dataclasses import dataclass
 
-from systems import AccelerationCommand, NashPlayer, ScheduledNashPlayer, TrackingError
+import numpy as np
+
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.primitives import Demultiplexer, Multiplexer
+
+from systems import (AccelerationCommand, DesiredTrajectory, NashPlayer, ScheduledNashPlayer,
+                     StatePredictor, TrackingError)
+
+from .base import ControllerInputs
 
 
 def add_tracking_error(builder, inputs, alpha, name="tracking_error"):
@@ -68,4 +76,55 @@ def add_computed_torque(builder, inputs, vdot_desired, u_ports, name="torque_law
     law.plant_model = inputs.model   # InverseDynamics does not keep its plant alive
     builder.Connect(inputs.state, law.get_input_port_estimated_state())
     builder.Connect(command.vdot_command, law.get_input_port_desired_acceleration())
-    return law.get_output_port_generalized_force()
+    return law.get_output_port_generalized_force(), command.vdot_command
+
+
+@dataclass
+class LatencyCompensation:
+    """The inputs as the controller acts on them, and the predictor to feed its command."""
+
+    inputs: ControllerInputs
+    predictor: StatePredictor
+
+
+def compensate_latency(builder, inputs):
+    """The desired trajectory led by the command latency, and the measured state carried
+    over the loop delay by the commands in flight; None for a continuous controller or
+    one without delay."""
+    h = inputs.control_period
+    delay = inputs.measurement_age + inputs.command_latency
+    if not h or delay <= 0:
+        return None
+    n = inputs.n
+    predictor = builder.AddNamedSystem("state_predictor", StatePredictor(
+        n, h, int(round(delay / h))))
+    builder.Connect(inputs.state, predictor.measured_state)
+    source = builder.AddNamedSystem("desired_ahead", DesiredTrajectory(
+        inputs.trajectory, lead=inputs.command_latency))
+    parts = builder.AddNamedSystem("desired_ahead_parts", Demultiplexer([n, n, n]))
+    builder.Connect(source.desired, parts.get_input_port())
+    ahead = dataclasses.replace(
+        inputs, state=predictor.predicted_state, desired=source.desired,
+        q_desired=parts.get_output_port(0), v_desired=parts.get_output_port(1),
+        vdot_desired=parts.get_output_port(2))
+    return LatencyCompensation(ahead, predictor)
+
+
+def add_game_controller(builder, inputs, game, solution, alpha, latency_compensation=False):
+    """The paper's loop for any linear-feedback game solution (Nash or team): the error,
+    one player per input, the computed-torque law; returns its ControllerOutputs."""
+    from .base import ControllerOutputs, GameSetup, LinearDesign, initial_error
+
+    seen = compensate_latency(builder, inputs) if latency_compensation else None
+    acting = seen.inputs if seen else inputs
+    error = add_tracking_error(builder, acting, alpha * np.eye(inputs.n))
+    players = add_players(builder, error.e, solution, game.N)
+    torque, command = add_computed_torque(builder, acting, acting.vdot_desired,
+                                          [p.u for p in players])
+    if seen:
+        builder.Connect(command, seen.predictor.acceleration)
+    logs = {"e": error.e, **{f"u{i + 1}": p.u for i, p in enumerate(players)}}
+    e0 = initial_error(error.D, inputs.trajectory, inputs.initial_state)
+    return ControllerOutputs(torque=torque, logs=logs, game=GameSetup(game, solution, e0),
+                             includes_gravity=not inputs.gravity_by_hardware,
+                             design=LinearDesign(game.A, game.B[0], sum(solution.K_at(0.0))))

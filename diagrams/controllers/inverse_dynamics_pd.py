@@ -9,7 +9,7 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.primitives import Demultiplexer
 
 from ..yaml_schema import ConfigError
-from .base import ControllerOutputs, pd_error_dynamics
+from .base import ControllerOutputs, pd_design
 from .nash import Nash, check_number
 
 
@@ -31,8 +31,8 @@ class InverseDynamicsPD:
     does (the gains must not couple joints).
     """
 
-    kp: typing.Optional[typing.List[float]] = None
-    kd: typing.Optional[typing.List[float]] = None
+    kp: typing.Optional[list[float]] = None
+    kd: typing.Optional[list[float]] = None
     matched: typing.Optional[Nash] = None
 
     def validate(self, prefix="controller", n=7):
@@ -66,4 +66,4 @@ class InverseDynamicsPD:
         builder.Connect(inputs.state, idc.get_input_port_estimated_state())
         return ControllerOutputs(torque=idc.get_output_port_control(),
                                  includes_gravity=not inputs.gravity_by_hardware,
-                                 design_A_cl=pd_error_dynamics(kp, kd))
+                                 design=pd_design(kp, kd))

@@ -11,8 +11,7 @@ import analysis as an
 from analysis import games, paper
 
 from ..yaml_schema import ConfigError
-from .base import ControllerOutputs, GameSetup, initial_error
-from .feedback import add_computed_torque, add_players, add_tracking_error
+from .feedback import add_game_controller
 
 ALPHA_MAX = 25.0        # rad/s; larger alpha gives gains the integrator cannot follow
 
@@ -41,12 +40,12 @@ class GameWeights:
     (with L12 symmetrised, L22 = 0.5 L11; see diagrams.departures).
     """
 
-    q11: typing.List[float] = field(default_factory=lambda: np.diag(paper.Q11).tolist())
-    q12: typing.List[float] = field(default_factory=lambda: np.diag(paper.Q12).tolist())
-    q22: typing.List[float] = field(default_factory=lambda: np.diag(paper.Q22).tolist())
-    l11: typing.List[float] = field(default_factory=lambda: np.diag(paper.L11).tolist())
-    l12: typing.List[float] = field(default_factory=lambda: np.diag(paper.L12).tolist())
-    l22: typing.List[float] = field(default_factory=lambda: np.diag(paper.L22).tolist())
+    q11: list[float] = field(default_factory=lambda: np.diag(paper.Q11).tolist())
+    q12: list[float] = field(default_factory=lambda: np.diag(paper.Q12).tolist())
+    q22: list[float] = field(default_factory=lambda: np.diag(paper.Q22).tolist())
+    l11: list[float] = field(default_factory=lambda: np.diag(paper.L11).tolist())
+    l12: list[float] = field(default_factory=lambda: np.diag(paper.L12).tolist())
+    l22: list[float] = field(default_factory=lambda: np.diag(paper.L22).tolist())
     r11: float = 10.0
     r12: float = 1.0
     r21: float = 1.0
@@ -98,7 +97,9 @@ class Nash:
     default preset; horizon: "infinite" (constant K_i, coupled AREs) or "finite" (K_i(t)
     from the coupled DREs over the run); alpha: alpha = this times I (eq. (3));
     tolerance, max_iterations: the coupled-Riccati solver's relative residual target
-    and iteration limit.
+    and iteration limit. latency_compensation: on a sampled, delayed robot, evaluate the
+    desired trajectory ahead by the command latency and the state ahead by the whole
+    loop delay, from the commands in flight (systems.StatePredictor).
     """
 
     preset: str = "paper"
@@ -108,6 +109,7 @@ class Nash:
     alpha: float = paper.ALPHA
     tolerance: float = 1e-12
     max_iterations: int = 100
+    latency_compensation: bool = False
 
     def validate(self, prefix="controller"):
         if self.preset not in games.PRESETS:
@@ -158,16 +160,8 @@ class Nash:
 
     def add_to(self, builder, inputs):
         game, solution = self.solve(inputs.duration)
-        alpha = self.alpha * np.eye(inputs.n)
-        error = add_tracking_error(builder, inputs, alpha)
-        players = add_players(builder, error.e, solution, game.N)
-        torque = add_computed_torque(builder, inputs, inputs.vdot_desired,
-                                     [p.u for p in players])
-        logs = {"e": error.e, **{f"u{i + 1}": p.u for i, p in enumerate(players)}}
-        e0 = initial_error(error.D, inputs.trajectory, inputs.initial_state)
-        return ControllerOutputs(torque=torque, logs=logs, game=GameSetup(game, solution, e0),
-                                 includes_gravity=not inputs.gravity_by_hardware,
-                                 design_A_cl=solution.A_cl_at(0.0))
+        return add_game_controller(builder, inputs, game, solution, self.alpha,
+                                   self.latency_compensation)
 
     def equivalent_pd(self, duration=None):
         """Per-joint (kp, kd) of the summed gains: kp = K_a + K_b alpha, kd = K_b with

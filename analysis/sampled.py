@@ -1,0 +1,170 @@
+"""The error system under a sampled controller with a delay: its exact discretisation.
+
+The continuous error dynamics e' = A e + B w (w = -sum_i u_i, spec eqs. (10)-(12)) see a
+command held over each period h (zero-order hold) and computed from the error m
+periods earlier, w_k = -K e_(k-m). Over one period, e_(k+1) = Phi e_k + Gamma w_k with
+Phi = expm(A h) and Gamma = int_0^h expm(A s) ds B (both from one matrix exponential).
+With the last m commands as extra states the loop is a linear map whose spectral
+radius says whether it is stable; `largest_stable_delay` finds the delay at which it
+stops being.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+
+def zoh_discretisation(A, B, h):
+    """(Phi, Gamma) of e' = A e + B w with w held over [0, h]."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B
+    E = sla.expm(M * h)
+    return E[:n, :n], E[:n, n:]
+
+
+def sampled_delayed_loop(A, B, K, h, m):
+    """The closed-loop map of z_k = [e_k; w_(k-m); ...; w_(k-1)] (sparse), where
+    w_k = -K e_k is computed at tick k and acts over [t_(k+m), t_(k+m+1))."""
+    Phi, Gamma = zoh_discretisation(A, B, h)
+    n, p = B.shape
+    if m == 0:
+        return sp.csr_matrix(Phi - Gamma @ K)
+    size = n + m * p
+    F = sp.lil_matrix((size, size))
+    F[:n, :n] = Phi
+    F[:n, n:n + p] = Gamma                        # the oldest command acts now
+    for j in range(m - 1):                         # the queue moves up by one
+        F[n + j * p:n + (j + 1) * p, n + (j + 1) * p:n + (j + 2) * p] = np.eye(p)
+    F[n + (m - 1) * p:, :n] = -K                   # the command computed now joins it
+    return F.tocsr()
+
+
+def spectral_radius(F):
+    """Largest eigenvalue modulus of a (sparse) matrix."""
+    if F.shape[0] <= 2500:
+        return float(np.max(np.abs(np.linalg.eigvals(F.toarray()))))
+    w = spla.eigs(F, k=3, which="LM", return_eigenvectors=False, tol=1e-10, maxiter=20000)
+    return float(np.max(np.abs(w)))
+
+
+def decoupled_parts(A, B, K, rel_tol=1e-12):
+    """The loop split into independent parts: lists (states, inputs) such that no state
+    or input of one part couples to another's through A, B or K, entries below rel_tol
+    of each matrix's largest counting as zero (the paper's games decouple joint by
+    joint)."""
+    n, p = B.shape
+    parent = list(range(n + p))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    def join(i, j):
+        parent[find(i)] = find(j)
+    def big(M):
+        return np.nonzero(np.abs(M) > rel_tol * max(1e-300, float(np.max(np.abs(M)))))
+    for i, j in zip(*big(A)):
+        join(i, j)
+    for i, k in zip(*big(B)):
+        join(i, n + k)
+    for k, j in zip(*big(K)):
+        join(n + k, j)
+    parts = {}
+    for i in range(n + p):
+        parts.setdefault(find(i), []).append(i)
+    return [([i for i in g if i < n], [i - n for i in g if i >= n]) for g in parts.values()
+            if any(i < n for i in g)]
+
+
+def delayed_spectral_radius(A, B, K, h, m):
+    """Spectral radius of the sampled loop with delay m, part by part."""
+    radius = 0.0
+    for states, inputs in decoupled_parts(A, B, K):
+        S, U = np.ix_(states, states), np.ix_(states, inputs)
+        F = sampled_delayed_loop(A[S], B[U], K[np.ix_(inputs, states)], h, m)
+        radius = max(radius, spectral_radius(F))
+    return radius
+
+
+def _part_radius(A, B, K, h, part):
+    states, inputs = part
+    S, U = np.ix_(states, states), np.ix_(states, inputs)
+    return lambda m: spectral_radius(sampled_delayed_loop(A[S], B[U], K[np.ix_(inputs, states)],
+                                                          h, m))
+
+
+def _first_unstable(rho, below, max_steps):
+    """The smallest m < below (or any, below None) with rho(m) >= 1, by galloping then
+    bisection; None when rho stays below 1 there."""
+    hi = 1 if below is None else below
+    if below is None:
+        while rho(hi) < 1.0:
+            hi *= 2
+            if hi > max_steps:
+                raise ValueError(f"max_steps: still stable at {hi // 2} periods; raise the bound")
+    elif rho(hi) < 1.0:
+        return None
+    if rho(0) >= 1.0:
+        return 0
+    lo = 0
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if rho(mid) < 1.0 else (lo, mid)
+    return hi
+
+
+def largest_stable_delay(A, B, K, h, max_steps=100000):
+    """(m, spectral radius at m, at m + 1): the largest delay in periods h for which the
+    sampled loop stays stable (None when even m = 0 is unstable).
+
+    The loop is stable when every decoupled part is, so the answer is the smallest of
+    the parts' first unstable delays, less one; each part after the first is searched
+    only below the best so far. Raises ValueError when stable at max_steps."""
+    first = None
+    for part in decoupled_parts(A, B, K):
+        found = _first_unstable(_part_radius(A, B, K, h, part), first, max_steps)
+        if found is not None:
+            first = found
+    if first == 0:
+        return None, delayed_spectral_radius(A, B, K, h, 0), delayed_spectral_radius(A, B, K, h, 1)
+    m = first - 1
+    return m, delayed_spectral_radius(A, B, K, h, m), delayed_spectral_radius(A, B, K, h, m + 1)
+
+
+def continuous_delay_margin(A, B, K, w_min=1e-3, w_max=1e3, n_grid=4000):
+    """The smallest delay tau for which e' = A e - B K e(t - tau) loses stability.
+
+    On a crossing s = jw, det(I + G(jw) exp(-jw tau)) = 0 with G(jw) = K (jwI - A)^-1 B,
+    so an eigenvalue mu of G(jw) has |mu| = 1 and tau = arg(-mu) / w (mod 2 pi / w).
+    The sorted moduli of G's eigenvalues are scanned on a log grid of w, every crossing
+    of 1 refined by bisection, and the smallest tau returned (inf: no crossing, the loop
+    is stable for every delay). Requires A - B K Hurwitz.
+    """
+    n = A.shape[0]
+
+    def eigs(w):
+        return np.linalg.eigvals(K @ np.linalg.solve(1j * w * np.eye(n) - A, B))
+
+    def excess(w, k):
+        return np.sort(np.abs(eigs(w)))[k] - 1.0
+
+    grid = np.geomspace(w_min, w_max, n_grid)
+    moduli = np.array([np.sort(np.abs(eigs(w))) for w in grid]) - 1.0
+    best = np.inf
+    for k in range(moduli.shape[1]):
+        for i in np.nonzero(np.sign(moduli[:-1, k]) * np.sign(moduli[1:, k]) < 0)[0]:
+            lo, hi = grid[i], grid[i + 1]
+            for _ in range(60):
+                mid = np.sqrt(lo * hi)
+                lo, hi = (mid, hi) if np.sign(excess(mid, k)) == np.sign(excess(lo, k)) else (lo, mid)
+            w = np.sqrt(lo * hi)
+            mu = eigs(w)
+            mu = mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
+            best = min(best, float(np.mod(np.angle(-mu), 2 * np.pi) / w))
+    return best

@@ -1,0 +1,92 @@
+"""Baxter's stock torque-mode behaviour: joint springs and dampers on top of gravity
+compensation (Rethink's joint_torque_springs example)."""
+
+import typing
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.controllers import InverseDynamics, PidController
+from pydrake.systems.primitives import Adder, Demultiplexer
+
+import models
+
+from ..yaml_schema import ConfigError
+from .base import ControllerOutputs, pd_design
+from .inverse_dynamics_pd import check_gains
+from .nash import Nash
+
+# Rethink's baxter_examples cfg/JointSpringsExample.cfg (../shared/reference).
+RETHINK_STIFFNESS = (10.0, 15.0, 5.0, 5.0, 3.0, 2.0, 1.5)     # N m / rad
+RETHINK_DAMPING = (0.1,) * 7                                  # N m s / rad
+GAINS = ("rethink", "matched", "given")
+
+
+@dataclass
+class PDGravity:
+    """tau = kp (q_des - q) + kd (v_des - v) (+ g(q) when the robot does not add it).
+
+    gains: "rethink" (the stiffness and damping of Rethink's torque example),
+    "matched" (per joint, the bandwidth of `matched`'s Nash gains at the home posture:
+    kp = M_kk (K_a + K_b alpha)_k, kd = M_kk K_b,k), or "given" (kp, kd in N m / rad
+    and N m s / rad). No feedforward: the stock behaviour is a spring to q_des.
+    """
+
+    gains: str = "rethink"
+    kp: typing.Optional[list[float]] = None
+    kd: typing.Optional[list[float]] = None
+    matched: Nash = field(default_factory=Nash)
+
+    def validate(self, prefix="controller", n=7):
+        if self.gains not in GAINS:
+            raise ConfigError(f"{prefix}.gains: {self.gains!r} is invalid; choose one of "
+                              f"{', '.join(GAINS)}")
+        if self.gains == "given":
+            check_gains(f"{prefix}.kp", self.kp, n, allow_zero=False)
+            check_gains(f"{prefix}.kd", self.kd, n)
+        elif self.kp is not None or self.kd is not None:
+            raise ConfigError(f"{prefix}.kp: gains {self.gains!r} sets them; write gains: given "
+                              "to give kp and kd")
+        if self.gains == "matched":
+            self.matched.validate(f"{prefix}.matched")
+        return self
+
+    def joint_gains(self, model, duration=24.0):
+        """(kp, kd) in N m / rad and N m s / rad."""
+        if self.gains == "rethink":
+            return np.array(RETHINK_STIFFNESS), np.array(RETHINK_DAMPING)
+        if self.gains == "given":
+            return np.asarray(self.kp, dtype=float), np.asarray(self.kd, dtype=float)
+        kp, kd = self.matched.equivalent_pd(duration)
+        m = np.diag(_mass_matrix(model))
+        return m * kp, m * kd
+
+    def add_to(self, builder, inputs):
+        n = inputs.n
+        kp, kd = self.joint_gains(inputs.model_with_gravity, inputs.duration)
+        pid = builder.AddNamedSystem("joint_springs", PidController(kp, np.zeros(n), kd))
+        split = builder.AddNamedSystem("desired_state", Demultiplexer([2 * n, n]))
+        builder.Connect(inputs.desired, split.get_input_port())
+        builder.Connect(split.get_output_port(0), pid.get_input_port_desired_state())
+        builder.Connect(inputs.state, pid.get_input_port_estimated_state())
+        torque = pid.get_output_port_control()
+        if not inputs.gravity_by_hardware:
+            gravity = builder.AddNamedSystem("gravity_compensation", InverseDynamics(
+                inputs.model, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
+            gravity.plant_model = inputs.model   # InverseDynamics does not keep it alive
+            builder.Connect(inputs.state, gravity.get_input_port_estimated_state())
+            total = builder.AddNamedSystem("springs_and_gravity", Adder(2, n))
+            builder.Connect(torque, total.get_input_port(0))
+            builder.Connect(gravity.get_output_port_generalized_force(), total.get_input_port(1))
+            torque = total.get_output_port()
+        damping = models.arm_limits(inputs.model_with_gravity,
+                                    inputs.model_with_gravity.GetModelInstanceByName(
+                                        "baxter_left_arm"))["damping"]
+        return ControllerOutputs(torque=torque, includes_gravity=not inputs.gravity_by_hardware,
+                                 design=pd_design(kp, kd, _mass_matrix(inputs.model_with_gravity),
+                                                  damping))
+
+
+def _mass_matrix(model):
+    ctx = model.CreateDefaultContext()
+    model.SetPositions(ctx, models.ARM.home)
+    return model.CalcMassMatrix(ctx)

@@ -1,0 +1,164 @@
+"""The controllers compared: each against the theory it stands on (independent references)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import MultibodyPlant
+
+import analysis as an
+import diagrams
+import models
+from analysis import games, integral_design, team
+from diagrams import (ArmModel, InverseDynamicsPD, Nash, NashIntegral, PDGravity, Scenario,
+                      TeamLQR, cli)
+from diagrams import compare
+from diagrams.controllers import pd_gravity
+
+HEAVY = ArmModel(mass_scale=1.2, payload_kg=1.0)
+
+
+@pytest.fixture(scope="module")
+def nash_run():
+    return diagrams.simulate(Scenario(controller=Nash(preset="paper")))
+
+
+def test_a_vanishing_integral_weight_gives_back_the_nash_law(nash_run):
+    tiny = NashIntegral(game=Nash(preset="paper"), integral_weights=[1e-10, 1e-10], r_scale=1.0)
+    game, sol = tiny.solve()
+    K = sum(sol.K)
+    K_nash = sum(nash_run.loop.controller.game.solution.K)
+    np.testing.assert_allclose(K[:, 7:], K_nash, rtol=1e-3, atol=1e-6)
+    assert np.max(np.abs(K[:, :7])) < 1e-3
+    run = diagrams.simulate(Scenario(controller=tiny))
+    assert np.max(np.abs(run.q - nash_run.q)) <= 1e-5
+
+
+def test_the_team_lqr_is_pareto_better_than_the_nash_pair(nash_run):
+    run = diagrams.simulate(Scenario(controller=TeamLQR(game=Nash(preset="paper"))))
+    team_sum, nash_sum = sum(run.metrics["cost_final"]), sum(nash_run.metrics["cost_final"])
+    assert team_sum <= nash_sum
+    # The sum of the players' cost matrices under the team gains is the team's own
+    # Riccati solution (a second computation of the same value).
+    sol = run.loop.controller.game.solution
+    np.testing.assert_allclose(sum(sol.P), sol.value, rtol=1e-8, atol=1e-10)
+    e0 = run.loop.controller.game.e0
+    assert team_sum == pytest.approx(0.5 * e0 @ sol.value @ e0, rel=1e-6)
+
+
+def test_nash_integral_holds_a_heavier_arm_where_the_paper_law_sags():
+    nash = diagrams.simulate(Scenario(controller=Nash(preset="paper"), plant=HEAVY))
+    assert nash.metrics["final_error_max_rad"] > 0.1
+    held = diagrams.simulate(Scenario(controller=NashIntegral(game=Nash(preset="paper")),
+                                      plant=HEAVY))
+    assert held.status.ok
+    assert max(held.metrics["final_error_rad"].values()) <= 1e-3
+    game, sol = held.loop.controller.game.game, held.loop.controller.game.solution
+    assert game.n == 21 and an.certify_nash(game, sol).ok
+
+
+def _design_inputs():
+    def plant(model):
+        p = MultibodyPlant(0.0)
+        arm = models.add_baxter_arm(p, mass_scale=model.mass_scale, payload_kg=model.payload_kg)
+        p.Finalize()
+        return p, arm
+    nominal, arm = plant(ArmModel())
+    true, _ = plant(HEAVY)
+    cn, ct = nominal.CreateDefaultContext(), true.CreateDefaultContext()
+    nominal.SetPositions(cn, models.ARM.home)
+    true.SetPositions(ct, models.ARM.home)
+    gap = nominal.CalcGravityGeneralizedForces(cn) - true.CalcGravityGeneralizedForces(ct)
+    disturbance = np.linalg.solve(true.CalcMassMatrix(ct), -gap)
+    lim = models.arm_limits(nominal, arm)
+    rng = np.random.default_rng(0)
+    rows = np.zeros(7)
+    for _ in range(300):
+        nominal.SetPositions(cn, rng.uniform(lim["lower"], lim["upper"]))
+        rows = np.maximum(rows, np.abs(nominal.CalcMassMatrix(cn)).sum(axis=1))
+    return disturbance, lim["effort"] / rows
+
+
+def test_the_integral_design_is_the_one_derived_from_the_arm():
+    disturbance, budget = _design_inputs()
+    design = integral_design.choose_integral_design(games.paper_game(quiet=True), 1.0,
+                                                    disturbance, budget)
+    assert (design.r_scale, design.integral_weight) == (integral_design.R_SCALE,
+                                                        integral_design.INTEGRAL_WEIGHT)
+    s, w, peak, settle, ratio, _ = design.table[-1]
+    assert peak <= integral_design.PEAK_ERROR_RAD and settle <= 5.0 and ratio <= 1.0
+    # The next gentler design on the grid fails a criterion.
+    gentler = [row for row in design.table if row[0] > s]
+    assert all(r[2] > integral_design.PEAK_ERROR_RAD or r[3] > 5.0 for r in gentler)
+
+
+def test_pd_gravity_is_the_stock_springs_law():
+    assert tuple(pd_gravity.RETHINK_STIFFNESS) == (10.0, 15.0, 5.0, 5.0, 3.0, 2.0, 1.5)
+    run = diagrams.simulate(Scenario(controller=PDGravity(gains="rethink"), duration=4.0))
+    plant = run.loop.plant
+    ctx = plant.CreateDefaultContext()
+    for k in (50, 200, 350):
+        plant.SetPositionsAndVelocities(ctx, np.concatenate([run.q[k], run.v[k]]))
+        g = -plant.CalcGravityGeneralizedForces(ctx)
+        ref = (np.array(pd_gravity.RETHINK_STIFFNESS) * (run.q_des[k] - run.q[k])
+               + 0.1 * (run.v_des[k] - run.v[k]) + g)
+        np.testing.assert_allclose(run.tau[k], ref, rtol=1e-9, atol=1e-9)
+    matched = PDGravity(gains="matched")
+    kp, kd = matched.joint_gains(run.loop.controller_model_with_gravity)
+    ctx = run.loop.controller_model_with_gravity.CreateDefaultContext()
+    run.loop.controller_model_with_gravity.SetPositions(ctx, models.ARM.home)
+    m = np.diag(run.loop.controller_model_with_gravity.CalcMassMatrix(ctx))
+    K = sum(Nash().solve(24.0)[1].K)
+    np.testing.assert_allclose(kp, m * (np.diag(K[:, :7]) + np.diag(K[:, 7:])), rtol=1e-12)
+    np.testing.assert_allclose(kd, m * np.diag(K[:, 7:]), rtol=1e-12)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("controller: !Bogus {}\n", r"controller: unknown type !Bogus"),
+    ("controller: !InverseDynamicsPD {}\n", r"controller: InverseDynamicsPD needs kp and kd"),
+    ("controller: !InverseDynamicsPD {kp: [1, 2], kd: [1, 2]}\n",
+     r"controller.kp: 2 values given; give 7"),
+    ("controller: !NashIntegral {integral_weights: [100, -5]}\n",
+     r"controller.integral_weights\[1\]: -5.0 is invalid"),
+    ("controller: !PDGravity {gains: given, kp: [1, 1, 1, 1, 1, 1, 1], "
+     "kd: [1, 1, 1, 1, 1, 1, -1]}\n", r"controller.kd\[6\]: -1.0 is invalid"),
+    ("controller: !PDGravity {gains: stiff}\n", r"controller.gains: 'stiff' is invalid"),
+    ("controller: !TeamLQR {game: {horizon: finite}}\n", r"controller.game.horizon"),
+])
+def test_bad_controller_specs_are_refused_naming_the_field(tmp_path, text, match):
+    f = tmp_path / "c.yaml"
+    f.write_text(text)
+    with pytest.raises(diagrams.ConfigError, match=match):
+        diagrams.load_scenario(f)
+
+
+def test_compare_writes_its_table_figures_and_margins(tmp_path, capsys):
+    f = tmp_path / "cmp.yaml"
+    f.write_text("duration: 6.0\ntrajectory_duration: 6.0\n"
+                 "controllers:\n  - !Nash {preset: paper}\n"
+                 "  - !InverseDynamicsPD\n    matched: {preset: paper}\n"
+                 "hardware: {control_rate_hz: 1000.0, saturation: true}\n"
+                 "plant_config: {time_step: 0.001}\n")
+    out = tmp_path / "out"
+    assert cli.main(["compare", "--config", str(f), "--out", str(out), "--no-margins"]) == 0
+    capsys.readouterr()
+    import csv
+    rows = list(csv.DictReader(open(out / "comparison.csv")))
+    assert [(r["controller"], r["world"]) for r in rows] == [
+        ("Nash", "ideal"), ("InverseDynamicsPD (matched)", "ideal"),
+        ("Nash", "twin"), ("InverseDynamicsPD (matched)", "twin")]
+    assert set(rows[0]) == set(compare.COLUMNS)
+    assert float(rows[0]["final_error_max_rad"]) == pytest.approx(
+        float(rows[1]["final_error_max_rad"]), abs=1e-6)
+    assert rows[0]["cost_1"] and not rows[1]["cost_1"]
+    for name in ("errors_ideal", "errors_twin", "torques_twin", "summary"):
+        assert (out / "figures" / f"{name}.png").exists()
+    assert "| controller |" in (out / "comparison.md").read_text()
+    # The margins of a design: Nash's delay margin is the weakest joint's closed form.
+    m = compare.margins_of(Nash(preset="paper"), diagrams.Scenario(), delay=True)
+    K = sum(Nash().solve(24.0)[1].K)
+    kp, kd = np.diag(K[:, :7]) + np.diag(K[:, 7:]), np.diag(K[:, 7:])
+    w = np.sqrt((kd**2 + np.sqrt(kd**4 + 4 * kp**2)) / 2)
+    assert m["delay_margin_s"] == pytest.approx(min(np.arctan2(kd * w, kp) / w), rel=1e-9)
+    assert m["mass_scale_max"] == pytest.approx(1.286, abs=2e-3)
+    assert m["payload_kg_max_within_sag"] == pytest.approx(0.0142, abs=5e-4)

@@ -33,8 +33,27 @@ def spectral_abscissa(M):
     return float(np.max(np.linalg.eigvals(M).real))
 
 
+class ConstantGains:
+    """The time-invariant side of the common interface (attributes P, K, A_cl)."""
+
+    time_varying = False
+
+    @property
+    def spectral_abscissa(self):
+        return spectral_abscissa(self.A_cl)
+
+    def P_at(self, t=0.0):
+        return self.P
+
+    def K_at(self, t=0.0):
+        return self.K
+
+    def A_cl_at(self, t=0.0):
+        return self.A_cl
+
+
 @dataclass
-class NashSolution:
+class NashSolution(ConstantGains):
     """A stabilising solution of the coupled AREs: P_i, K_i = R_ii^-1 B_i' P_i, A_cl.
 
     residual: the relative residual reached; tolerance: the one it was accepted at,
@@ -51,21 +70,6 @@ class NashSolution:
     tolerance: float
     residual_floor: float
     attempts: list = field(default_factory=list)
-
-    time_varying = False
-
-    @property
-    def spectral_abscissa(self):
-        return spectral_abscissa(self.A_cl)
-
-    def P_at(self, t=0.0):
-        return self.P
-
-    def K_at(self, t=0.0):
-        return self.K
-
-    def A_cl_at(self, t=0.0):
-        return self.A_cl
 
 
 def accepted_tolerance(game: LQGame, P, tol):

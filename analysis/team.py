@@ -10,11 +10,11 @@ import numpy as np
 from .games import team_weights
 from .lq_game import LQGame
 from .lyapunov import policy_evaluation
-from .solution import spectral_abscissa
+from .solution import ConstantGains
 
 
 @dataclass
-class TeamSolution:
+class TeamSolution(ConstantGains):
     """The team's gains split per player, and each player's cost matrix X_i under them
     (J_i = 1/2 e0' X_i e0); the same interface as the Nash solutions."""
 
@@ -22,21 +22,6 @@ class TeamSolution:
     P: list            # each player's cost matrix under the team gains
     A_cl: np.ndarray
     value: np.ndarray  # the team problem's Riccati solution: J_1 + ... + J_N = 1/2 e0' S e0
-
-    time_varying = False
-
-    @property
-    def spectral_abscissa(self):
-        return spectral_abscissa(self.A_cl)
-
-    def P_at(self, t=0.0):
-        return self.P
-
-    def K_at(self, t=0.0):
-        return self.K
-
-    def A_cl_at(self, t=0.0):
-        return self.A_cl
 
 
 def solve_team(game: LQGame):

@@ -14,6 +14,7 @@ from diagrams import (ArmModel, InverseDynamicsPD, Nash, NashIntegral, PDGravity
                       TeamLQR, cli)
 from diagrams import compare
 from diagrams.controllers import pd_gravity
+from arm_bounds import acceleration_budget
 
 HEAVY = ArmModel(mass_scale=1.2, payload_kg=1.0)
 
@@ -70,13 +71,7 @@ def _design_inputs():
     true.SetPositions(ct, models.ARM.home)
     gap = nominal.CalcGravityGeneralizedForces(cn) - true.CalcGravityGeneralizedForces(ct)
     disturbance = np.linalg.solve(true.CalcMassMatrix(ct), -gap)
-    lim = models.arm_limits(nominal, arm)
-    rng = np.random.default_rng(0)
-    rows = np.zeros(7)
-    for _ in range(300):
-        nominal.SetPositions(cn, rng.uniform(lim["lower"], lim["upper"]))
-        rows = np.maximum(rows, np.abs(nominal.CalcMassMatrix(cn)).sum(axis=1))
-    return disturbance, lim["effort"] / rows
+    return disturbance, acceleration_budget(nominal, arm)
 
 
 def test_the_integral_design_is_the_one_derived_from_the_arm():

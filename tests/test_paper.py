@@ -9,6 +9,7 @@ import analysis as an
 import models
 from analysis import games, paper
 from analysis.alpha_choice import choose_alpha
+from arm_bounds import acceleration_budget
 
 
 def test_paper_weights_verbatim():
@@ -64,14 +65,7 @@ def test_alpha_is_the_one_the_analysis_chooses():
     plant = MultibodyPlant(0.0)
     arm = models.add_baxter_arm(plant)
     plant.Finalize()
-    ctx = plant.CreateDefaultContext()
-    lim = models.arm_limits(plant, arm)
-    rng = np.random.default_rng(0)
-    rows = np.zeros(7)
-    for _ in range(300):
-        plant.SetPositions(ctx, rng.uniform(lim["lower"], lim["upper"]))
-        rows = np.maximum(rows, np.abs(plant.CalcMassMatrix(ctx)).sum(axis=1))
-    budget = 0.25 * lim["effort"] / rows
+    budget = acceleration_budget(plant, arm, share=0.25)
     choice = choose_alpha(games.default_game, 0.05, budget)
     assert choice.alpha == paper.ALPHA
     by_alpha = {row[0]: row for row in choice.table}

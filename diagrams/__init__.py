@@ -13,6 +13,7 @@ from .hardware import Hardware
 from .scenario import ArmModel, Scenario, dump_scenario, load_scenario
 from .simulate import RunStatus, SimulationResult, make_simulator, run_loop, simulate
 from .task import Plan, PlanningError, plan_pick_and_place
+from . import contact
 from .yaml_schema import ConfigError
 
 __all__ = ["ClosedLoop", "build_closed_loop", "initial_state", "GameWeights",

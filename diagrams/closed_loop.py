@@ -31,7 +31,8 @@ from .replay import Visualization, add_visualization
 from .scenario import Scenario
 from .task import Plan, plan_pick_and_place
 from .twin import Sensing, add_command_path, add_friction, add_sensing
-from .world import add_welded_world, arm_plant
+from . import contact
+from .world import World, add_welded_world, arm_plant
 from .yaml_schema import ConfigError
 
 
@@ -53,11 +54,13 @@ class ClosedLoop:
     x0: np.ndarray
     limits: dict                     # the simulated arm's, models.arm_limits
     sensing: Sensing
+    world: World
     visualization: typing.Optional[Visualization] = None   # when recording a replay
 
     @property
     def n(self):
-        return self.plant.num_velocities()
+        """The arm's number of joints."""
+        return self.plant.num_velocities(self.arm)
 
 
 def check_trajectory(trajectory, lower, upper, dt=0.01):
@@ -98,22 +101,49 @@ def _add_desired(builder, trajectory):
     return _Desired(source.desired, *(split.get_output_port(i) for i in range(3)))
 
 
+@dataclass
+class _Models:
+    """The controller's models of the arm (and how to make more of them)."""
+
+    model: MultibodyPlant             # gravity off when the robot adds its own
+    with_gravity: MultibodyPlant
+    make: typing.Callable             # (gravity=True, damping=True) -> MultibodyPlant
+
+
+def _controller_models(scenario):
+    opening = contact.carry_opening() if scenario.world == "contact" else None
+    hw = scenario.hardware
+
+    def make(gravity=True, damping=True):
+        config = scenario.controller_model if damping else dataclasses.replace(
+            scenario.controller_model, damping_scale=0.0)
+        return arm_plant(config, scenario.seed, gravity=gravity, gripper_opening=opening)[0]
+    with_gravity = make()
+    return _Models(make(gravity=False) if hw and hw.gravity_by_robot else with_gravity,
+                   with_gravity, make)
+
+
 def _controller_inputs(scenario, desired, state, trajectory, models_, limits, x0):
     hw = scenario.hardware
     age, command = hw.latency_samples() if hw else (0.0, 0.0)
-    model, with_gravity = models_
-
-    def make_model(gravity=True, damping=True):
-        config = scenario.controller_model if damping else dataclasses.replace(
-            scenario.controller_model, damping_scale=0.0)
-        return arm_plant(config, scenario.seed, gravity=gravity)[0]
     return ControllerInputs(
         state=state, desired=desired.stacked, q_desired=desired.q, v_desired=desired.v,
-        vdot_desired=desired.vdot, trajectory=trajectory, model=model,
-        model_with_gravity=with_gravity, make_model=make_model,
+        vdot_desired=desired.vdot, trajectory=trajectory, model=models_.model,
+        model_with_gravity=models_.with_gravity, make_model=models_.make,
         effort_limits=limits["effort"], gravity_by_hardware=bool(hw and hw.gravity_by_robot),
         control_period=hw.control_period if hw else 0.0, measurement_age=age,
         command_latency=command, initial_state=x0, duration=scenario.duration)
+
+
+def scenario_plan(scenario):
+    """The planned task for the scenario's world (the contact world grasps at the
+    gripper's grasp point and dwells for the fingers)."""
+    if scenario.world == "contact":
+        g = scenario.grasp
+        return plan_pick_and_place(float(scenario.trajectory_duration),
+                                   models.GRIPPER.tcp_offset, float(g.dwell_s),
+                                   float(g.hold_after_lift_s))
+    return plan_pick_and_place(float(scenario.trajectory_duration))
 
 
 def _check_gravity(scenario, outputs):
@@ -134,62 +164,84 @@ def _add_loggers(builder, period, ports):
     return loggers
 
 
+@dataclass
+class _ArmSide:
+    """What the builder adds between the controller and the arm, and what it logs."""
+
+    applied: OutputPort
+    logs: dict
+
+
+def _add_arm_side(builder, scenario, world, outputs, sensing, limits, x0, plan, models_):
+    hw, n = scenario.hardware, world.plant.num_velocities(world.arm)
+    state = world.plant.get_state_output_port(world.arm)
+    command = outputs.torque
+    if scenario.world == "contact" and scenario.grasp.payload_known and plan is not None:
+        command = contact.add_known_payload(builder, command, state, models_.with_gravity, plan)
+    path = add_command_path(builder, hw, command, state, scenario.plant, limits["effort"],
+                            scenario.seed, scenario.plant_config.time_step,
+                            contact.carry_opening() if scenario.world == "contact" else None)
+    builder.Connect(path.applied, world.plant.get_actuation_input_port(world.arm))
+    friction = add_friction(builder, hw, state, world.plant, world.arm,
+                            scenario.plant_config.time_step, models.ARM.short_names, x0[:n])
+    logs = {"state": state, "tau": outputs.torque, **outputs.logs}
+    optional = (("measured_state", sensing.measured, state), ("tau_held", path.held, command),
+                ("tau_demanded", path.demanded, path.held),
+                ("tau_applied", path.applied, path.demanded))
+    logs.update({name: port for name, port, same in optional if port is not same})
+    if friction is not None:
+        logs["tau_friction"] = friction
+    if scenario.world == "contact" and plan is not None:
+        contact.add_gripper_driver(builder, world, plan, scenario.grasp.finger_force_n)
+        record = contact.add_contact_monitor(builder, world, scenario.plant_config.time_step)
+        logs.update(contact.contact_log_ports(world, record))
+    return _ArmSide(path.applied, logs)
+
+
+def _add_world(builder, scenario):
+    if scenario.world == "contact":
+        return contact.add_contact_world(builder, scenario)
+    return add_welded_world(builder, scenario)
+
+
 def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=True):
     """Build the scenario's closed loop (see the module docstring).
 
     trajectory: a SmoothJointTrajectory to track instead of the planned task (checked
-    against the joint limits). meshcat: a pydrake Meshcat to record on (see
-    diagrams.replay). log: add the loggers (off for linearisation).
+    against the joint limits; the contact world's grasp needs the plan). meshcat: a
+    pydrake Meshcat to record on (see diagrams.replay). log: add the loggers (off for
+    linearisation).
     """
     scenario.validate()
-    plan = None
-    if trajectory is None:
-        plan = plan_pick_and_place(float(scenario.trajectory_duration))
-        trajectory = plan.trajectory
+    plan = scenario_plan(scenario) if trajectory is None else None
+    trajectory = plan.trajectory if plan is not None else trajectory
     builder = DiagramBuilder()
-    world = add_welded_world(builder, scenario)
+    world = _add_world(builder, scenario)
     limits = models.arm_limits(world.plant, world.arm)
     check_trajectory(trajectory, limits["lower"], limits["upper"])
     desired = _add_desired(builder, trajectory)
-    hw = scenario.hardware
-    with_gravity, _ = arm_plant(scenario.controller_model, scenario.seed)
-    model = with_gravity
-    if hw and hw.gravity_by_robot:
-        model, _ = arm_plant(scenario.controller_model, scenario.seed, gravity=False)
+    models_ = _controller_models(scenario)
     state = world.plant.get_state_output_port(world.arm)
     x0 = initial_state(scenario, trajectory)
-    n = world.plant.num_velocities()
-    sensing = add_sensing(builder, hw, state, n, x0[:n])
-    measured = sensing.measured
-    inputs = _controller_inputs(scenario, desired, measured, trajectory, (model, with_gravity),
+    n = world.plant.num_velocities(world.arm)
+    sensing = add_sensing(builder, scenario.hardware, state, n, x0[:n])
+    inputs = _controller_inputs(scenario, desired, sensing.measured, trajectory, models_,
                                 limits, x0)
     outputs = scenario.controller.add_to(builder, inputs)
     _check_gravity(scenario, outputs)
-    path = add_command_path(builder, hw, outputs.torque, state, scenario.plant, limits["effort"],
-                            scenario.seed, scenario.plant_config.time_step)
-    builder.Connect(path.applied, world.plant.get_actuation_input_port(world.arm))
-    friction = add_friction(builder, hw, state, world.plant, world.arm,
-                            scenario.plant_config.time_step, models.ARM.short_names, x0[:n])
+    side = _add_arm_side(builder, scenario, world, outputs, sensing, limits, x0, plan, models_)
     for name, port in (("state", state), ("desired", desired.stacked),
-                       ("torque", outputs.torque), ("applied_torque", path.applied)):
+                       ("torque", outputs.torque), ("applied_torque", side.applied)):
         builder.ExportOutput(port, name)
-    loggers = {}
-    if log:
-        ports = {"state": state, "tau": outputs.torque, **outputs.logs}
-        optional = (("measured_state", measured, state), ("tau_held", path.held, outputs.torque),
-                    ("tau_demanded", path.demanded, path.held),
-                    ("tau_applied", path.applied, path.demanded))
-        ports.update({name: port for name, port, same in optional if port is not same})
-        if friction is not None:
-            ports["tau_friction"] = friction
-        loggers = _add_loggers(builder, scenario.log_period, ports)
+    loggers = _add_loggers(builder, scenario.log_period, side.logs) if log else {}
     visualization = None
     if meshcat is not None:
-        visualization = add_visualization(builder, world.scene_graph, meshcat, desired.q)
+        visualization = add_visualization(builder, world, meshcat, desired.q)
     diagram = builder.Build()
     diagram.set_name(f"{type(scenario.controller).__name__.lower()}_pick_and_place")
     return ClosedLoop(diagram=diagram, plant=world.plant, scene_graph=world.scene_graph,
-                      arm=world.arm, controller_model=model,
-                      controller_model_with_gravity=with_gravity, controller=outputs,
+                      arm=world.arm, controller_model=models_.model,
+                      controller_model_with_gravity=models_.with_gravity, controller=outputs,
                       loggers=loggers, trajectory=trajectory, plan=plan, scenario=scenario,
-                      x0=x0, limits=limits, sensing=sensing, visualization=visualization)
+                      x0=x0, limits=limits, sensing=sensing, visualization=visualization,
+                      world=world)

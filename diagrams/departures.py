@@ -96,7 +96,19 @@ def departures(loop):
         "planned with Drake's InverseKinematics and joined by rest-to-rest quintics "
         "(diagrams/task.py).",
         "(4) writes G for the gravity vector phi(q) of (1).",
-        "The world is the rigid-body model (1) without contact: the block is welded and "
-        "only its picture moves in the replay.",
     ]
+    if scenario.world == "contact":
+        lines.append("The world has contact: a parallel gripper (masses and forces assumed, "
+                     "models/generate.py) grasps the free block, on a discrete plant (Drake's "
+                     "SAP solver, 1 ms); the controller's model carries the gripper as one "
+                     "rigid body" + (" and, once lifted, the block's weight."
+                                     if scenario.grasp.payload_known else
+                                     ", and does not know the block."))
+    else:
+        lines.append("The world is the rigid-body model (1) without contact: the block is "
+                     "welded and only its picture moves in the replay.")
+    if scenario.hardware is not None:
+        lines.append("The arm is the experimental twin (hardware section): Baxter's torque "
+                     "interface, actuators and sensors, at the levels the README documents "
+                     "(published figures where they exist, assumptions otherwise).")
     return lines

@@ -9,6 +9,8 @@ import numpy as np
 import analysis as an
 import models
 
+from .contact import contact_metrics
+
 SCHEMA = "baxter-nash/metrics/2"
 SETTLE_TIME_S = 5.0     # the initial error has settled by then (alpha's design, eq. (3))
 
@@ -121,6 +123,7 @@ def compute_metrics(result):
         **_torques(result),
         **_game(result),
         "closed_loop_spectral_abscissa": _spectral_abscissa(result),
+        **({"block": contact_metrics(result)} if "block_state" in result.series else {}),
         "simulated_time_s": sim_time,
         "wall_time_s": wall,
         "real_time_factor": sim_time / wall if wall > 0 else None,

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.geometry import (Box, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
                               SceneGraph)
+from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
@@ -64,12 +65,16 @@ def start_meshcat():
     return Meshcat()
 
 
-def add_visualization(builder, scene_graph, meshcat, q_desired):
-    """Visualisers for the arm and scene, and for the ghost arm at q_des."""
+def add_visualization(builder, world, meshcat, q_desired):
+    """Visualisers for the arm and scene, the ghost arm at q_des, and (contact world)
+    the contact forces as arrows (Drake's ContactVisualizer)."""
     period = 1.0 / REPLAY_FPS
     robot = MeshcatVisualizer.AddToBuilder(
-        builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=period,
-                                                               prefix="robot"))
+        builder, world.scene_graph, meshcat, MeshcatVisualizerParams(publish_period=period,
+                                                                     prefix="robot"))
+    if world.gripper is not None:
+        ContactVisualizer.AddToBuilder(builder, world.plant, meshcat, ContactVisualizerParams(
+            publish_period=period, newtons_per_meter=100.0))
     ghost_sg = builder.AddNamedSystem("ghost_scene_graph", SceneGraph())
     ghost_plant = MultibodyPlant(0.0)
     ghost_plant.RegisterAsSourceForSceneGraph(ghost_sg)
@@ -94,16 +99,8 @@ def finish_replay(loop, result, path):
     """Record the block's motion, stop recording and write the static HTML to `path`."""
     meshcat = loop.visualization.meshcat
     plan = loop.plan
-    meshcat.SetObject(BLOCK_PATH, Box(*(3 * [scene.BLOCK_SIZE])), Rgba(0.95, 0.75, 0.1, 1.0))
-    meshcat.SetProperty("/drake/robot/pick_and_place_scene/block", "visible", False)
-    if plan is not None:
-        from .task import block_pose
-        plant = loop.plant
-        ctx = plant.CreateDefaultContext()
-        for t in np.arange(0.0, result.t[-1] + 1e-9, 1.0 / REPLAY_FPS):
-            k = int(np.argmin(np.abs(result.t - t)))
-            X = block_pose(plan, plant, ctx, t, result.q[k])
-            meshcat.SetTransform(BLOCK_PATH, X, time_in_recording=float(t))
+    if loop.world.gripper is None:       # the welded world: move the block's picture
+        _script_block(meshcat, loop, result, plan)
     meshcat.StopRecording()
     meshcat.PublishRecording()
     meshcat.SetProperty("/Axes", "visible", False)
@@ -112,3 +109,18 @@ def finish_replay(loop, result, path):
     with open(path, "w") as f:
         f.write(html)
     return path
+
+
+def _script_block(meshcat, loop, result, plan):
+    """The welded block's picture: resting, carried with the gripper, then placed."""
+    meshcat.SetObject(BLOCK_PATH, Box(*(3 * [scene.BLOCK_SIZE])), Rgba(0.95, 0.75, 0.1, 1.0))
+    meshcat.SetProperty("/drake/robot/pick_and_place_scene/block", "visible", False)
+    if plan is None:
+        return
+    from .task import block_pose
+    plant = loop.plant
+    ctx = plant.CreateDefaultContext()
+    for t in np.arange(0.0, result.t[-1] + 1e-9, 1.0 / REPLAY_FPS):
+        k = int(np.argmin(np.abs(result.t - t)))
+        X = block_pose(plan, plant, ctx, t, result.q[k])
+        meshcat.SetTransform(BLOCK_PATH, X, time_in_recording=float(t))

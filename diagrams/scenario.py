@@ -20,11 +20,12 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 import models
 
 from .controllers import CONTROLLERS, Controller, Nash
+from .contact import Grasp
 from .controllers.nash import check_number
 from .hardware import Hardware
 from .yaml_schema import ConfigError, dump_typed, load_typed, read_text
 
-WORLDS = ("welded",)
+WORLDS = ("welded", "contact")
 MASS_SCALE_RANGE = (0.01, 100.0)
 PAYLOAD_MAX_KG = 200.0
 
@@ -37,13 +38,18 @@ class ArmModel:
     of this mass welded at the gripper point. link_perturbation: a relative level by
     which each link's mass, rotational inertia and centre of mass are perturbed at
     random (drawn from the scenario's seed; see `link_changes`). damping_scale: the
-    joints' damping (the URDF's 0.7 N m s/rad) times this.
+    joints' damping (the URDF's 0.7 N m s/rad) times this. with_gripper: the contact
+    world's gripper carried as one rigid body (its articulated fingers only in the
+    contact world itself); payload_offset_m: the payload's centre this far beyond the
+    gripper frame along its z (the gripper's grasp point is models.GRIPPER.tcp_offset).
     """
 
     mass_scale: float = 1.0
     payload_kg: float = 0.0
     link_perturbation: float = 0.0
     damping_scale: float = 1.0
+    with_gripper: bool = False
+    payload_offset_m: float = 0.0
 
     def validate(self, prefix):
         check_number(f"{prefix}.mass_scale", self.mass_scale, *MASS_SCALE_RANGE)
@@ -52,6 +58,11 @@ class ArmModel:
         check_number(f"{prefix}.link_perturbation", self.link_perturbation, 0.0, 0.5,
                      low_open=False)
         check_number(f"{prefix}.damping_scale", self.damping_scale, 0.0, 100.0, low_open=False)
+        check_number(f"{prefix}.payload_offset_m", self.payload_offset_m, -1.0, 1.0,
+                     low_open=False)
+        if not isinstance(self.with_gripper, bool):
+            raise ConfigError(f"{prefix}.with_gripper: {self.with_gripper!r} is invalid; write "
+                              "true or false")
 
     def link_changes(self, seed, stream):
         """{link: models.LinkChange} drawn at this level from (seed, stream): mass and
@@ -75,7 +86,7 @@ def _default_simulator():
 
 
 def default_plant_config():
-    return MultibodyPlantConfig(time_step=0.0, discrete_contact_approximation="sap",
+    return MultibodyPlantConfig(time_step=0.0, discrete_contact_approximation="lagged",
                                 use_sampled_output_ports=False)
 
 
@@ -85,7 +96,8 @@ class Scenario:
 
     controller: Controller = field(default_factory=Nash)
     hardware: typing.Optional[Hardware] = None
-    world: str = "welded"            # the block welded, the plant continuous
+    world: str = "welded"            # "welded": block welded (exact checks); "contact"
+    grasp: Grasp = field(default_factory=Grasp)    # the contact world's grasp
     plant: ArmModel = field(default_factory=ArmModel)              # the simulated arm
     controller_model: ArmModel = field(default_factory=ArmModel)   # the controller's model
     seed: int = 0                    # seeds q(0) = q_des(0) + initial_error * U(0,1)^n
@@ -109,6 +121,10 @@ class Scenario:
         if self.world not in WORLDS:
             raise ConfigError(f"world: {self.world!r} is invalid; choose one of "
                               f"{', '.join(WORLDS)}")
+        self.grasp.validate("grasp")
+        if self.world == "contact" and not self.plant_config.time_step:
+            raise ConfigError("plant_config.time_step: 0.0 is invalid for world: contact; the "
+                              "contact world is a discrete plant (SAP), e.g. 0.001")
         self.plant.validate("plant")
         self.controller_model.validate("controller_model")
         check_number("seed", self.seed, 0, low_open=False, integer=True)

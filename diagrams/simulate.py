@@ -100,7 +100,11 @@ def make_simulator(loop: ClosedLoop, x0=None):
     ctx = sim.get_mutable_context()
     x0 = loop.x0 if x0 is None else x0
     loop.diagram.SetRandomContext(ctx, RandomGenerator(loop.scenario.seed))
-    loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(ctx), x0)
+    plant_ctx = loop.plant.GetMyMutableContextFromRoot(ctx)
+    loop.plant.SetPositionsAndVelocities(plant_ctx, loop.arm, x0)
+    if loop.world.gripper is not None:
+        from .contact import OPEN
+        loop.plant.SetPositions(plant_ctx, loop.world.gripper, [OPEN, OPEN])
     loop.sensing.initialize(ctx, x0)
     return sim
 

@@ -24,7 +24,8 @@ from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import OutputPort
 from pydrake.systems.primitives import (Adder, Demultiplexer, DiscreteDerivative,
                                         DiscreteTimeDelay, FirstOrderLowPassFilter, Gain,
-                                        LinearSystem, Multiplexer, RandomSource, Saturation,
+                                        LinearSystem, MatrixGain, Multiplexer, RandomSource,
+                                        Saturation,
                                         ZeroOrderHold)
 from pydrake.systems.sensors import RotaryEncoders
 
@@ -91,12 +92,14 @@ def robot_gravity_model(hardware, true_arm: ArmModel):
                     link_perturbation=base.link_perturbation, damping_scale=base.damping_scale)
 
 
-def add_robot_gravity_compensation(builder, hardware, command, state, true_arm, seed):
+def add_robot_gravity_compensation(builder, hardware, command, state, true_arm, seed,
+                                   gripper_opening=None):
     """command + g(q), g from the robot's own model (Drake's InverseDynamics in
-    gravity-compensation mode and an Adder, as Drake's simulated iiwa driver does)."""
+    gravity-compensation mode and an Adder, as Drake's simulated iiwa driver does); the
+    robot knows its gripper, not what the gripper holds."""
     model = robot_gravity_model(hardware, true_arm)
     stream = TRUE_ARM_STREAM if hardware.gravity_model == "calibrated" else 0
-    plant, _ = arm_plant(model, seed, stream)
+    plant, _ = arm_plant(model, seed, stream, gripper_opening=gripper_opening)
     gravity = builder.AddNamedSystem("robot_gravity_compensation", InverseDynamics(
         plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
     gravity.plant_model = plant     # InverseDynamics does not keep its plant alive
@@ -121,7 +124,7 @@ def torque_lag(bandwidth_hz, n, plant_step):
 
 
 def add_command_path(builder, hardware, command, state, true_arm, effort_limits, seed,
-                     plant_step):
+                     plant_step, gripper_opening=None):
     """The hardware's way from the controller's command to the arm's actuation."""
     if hardware is None:
         return CommandPath(command, command, command)
@@ -129,7 +132,7 @@ def add_command_path(builder, hardware, command, state, true_arm, effort_limits,
     demanded = held
     if hardware.gravity_by_robot:
         demanded = add_robot_gravity_compensation(builder, hardware, held, state, true_arm,
-                                                  seed)
+                                                  seed, gripper_opening)
     applied = demanded
     if hardware.saturation:
         clip = builder.AddNamedSystem("effort_limits", Saturation(-effort_limits, effort_limits))
@@ -143,15 +146,22 @@ def add_command_path(builder, hardware, command, state, true_arm, effort_limits,
     return CommandPath(held=held, demanded=demanded, applied=applied)
 
 
-def check_friction_step(coulomb, viscous, smoothing, plant, plant_step, names, q):
+def _arm_velocity_indices(plant, arm):
+    return np.concatenate([np.arange(j.velocity_start(), j.velocity_start() + j.num_velocities())
+                           for j in (plant.get_joint(i) for i in plant.GetJointIndices(arm))
+                           if j.num_velocities()]).astype(int)
+
+
+def check_friction_step(coulomb, viscous, smoothing, plant, arm, plant_step, names, q):
     """ConfigError when a discrete plant would step the friction unstably: it is applied
     from the state at the start of each step, an explicit Euler step of slope
     (f_c / v_s + b) / M_kk (at posture q), stable only below 2 / step."""
     if not plant_step:
         return
     ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q)
-    inertia = np.diag(plant.CalcMassMatrix(ctx))
+    plant.SetPositions(ctx, arm, q)
+    idx = _arm_velocity_indices(plant, arm)
+    inertia = np.diag(plant.CalcMassMatrix(ctx))[idx]
     rate = (np.asarray(coulomb) / smoothing + np.asarray(viscous)) / inertia * plant_step
     if np.any(rate >= 2.0):
         k = int(np.argmax(rate))
@@ -168,15 +178,22 @@ def add_friction(builder, hardware, state, plant, arm, plant_step, names, q0):
     if hardware is None or not (any(hardware.coulomb_friction_nm)
                                 or any(hardware.viscous_friction_nms)):
         return None
-    n = plant.num_velocities()
+    n = plant.num_velocities(arm)
     coulomb = hardware.coulomb_friction_nm or [0.0] * n
     viscous = hardware.viscous_friction_nms or [0.0] * n
-    check_friction_step(coulomb, viscous, hardware.friction_smoothing_rad_s, plant,
+    check_friction_step(coulomb, viscous, hardware.friction_smoothing_rad_s, plant, arm,
                         plant_step, names, q0)
     friction = builder.AddNamedSystem("joint_friction", JointFriction(
         coulomb, viscous, hardware.friction_smoothing_rad_s))
     builder.Connect(state, friction.state)
-    builder.Connect(friction.generalized_force, plant.get_applied_generalized_force_input_port())
+    force = friction.generalized_force
+    if plant.num_velocities() != n:            # the arm's joints among the plant's
+        place = np.zeros((plant.num_velocities(), n))
+        place[_arm_velocity_indices(plant, arm), np.arange(n)] = 1.0
+        scatter = builder.AddNamedSystem("friction_on_the_arm", MatrixGain(place))
+        builder.Connect(force, scatter.get_input_port())
+        force = scatter.get_output_port()
+    builder.Connect(force, plant.get_applied_generalized_force_input_port())
     return friction.generalized_force
 
 

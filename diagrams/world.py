@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import typing
 from dataclasses import dataclass
 
 from pydrake.geometry import CollisionFilterDeclaration, SceneGraph
@@ -9,6 +10,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, ModelInstanceIndex
 
 import models
+import models.generate
 
 
 @dataclass
@@ -17,24 +19,34 @@ class World:
     scene_graph: SceneGraph
     arm: ModelInstanceIndex
     scene: ModelInstanceIndex
+    gripper: typing.Optional[ModelInstanceIndex] = None   # the contact world's
 
 
 # Random streams of the scenario's seed (the initial error draws from the seed alone).
 TRUE_ARM_STREAM, MODEL_STREAM = 1, 2
 
 
-def add_arm(plant, model, seed, stream):
-    """The arm with an ArmModel's errors, its link perturbation drawn from (seed, stream)."""
-    return models.add_baxter_arm(plant, mass_scale=model.mass_scale, payload_kg=model.payload_kg,
-                                 link_changes=model.link_changes(seed, stream),
-                                 damping_scale=model.damping_scale)
+def add_arm(plant, model, seed, stream, lumped_gripper=None):
+    """The arm with an ArmModel's errors, its link perturbation drawn from (seed, stream);
+    with_gripper (or lumped_gripper, a finger half-opening) adds the gripper as one body."""
+    arm = models.add_baxter_arm(plant, mass_scale=model.mass_scale, payload_kg=model.payload_kg,
+                                link_changes=model.link_changes(seed, stream),
+                                damping_scale=model.damping_scale,
+                                payload_offset=model.payload_offset_m)
+    if lumped_gripper is None and model.with_gripper:
+        lumped_gripper = models.generate.BLOCK_SIZE / 2
+    if lumped_gripper is not None:
+        models.add_gripper_mass(plant, arm, lumped_gripper)
+    return arm
 
 
-def arm_plant(model, seed=0, stream=MODEL_STREAM, gravity=True):
+def arm_plant(model, seed=0, stream=MODEL_STREAM, gravity=True, gripper_opening=None):
     """A standalone, finalised arm plant with an ArmModel's errors (a controller's model,
-    or the robot's own model of itself); gravity False switches its gravity off."""
+    or the robot's own model of itself); gravity False switches its gravity off;
+    gripper_opening: the gripper's mass as one rigid body, fingers at this half-opening
+    (the contact world's arm carries its gripper)."""
     plant = MultibodyPlant(0.0)
-    arm = add_arm(plant, model, seed, stream)
+    arm = add_arm(plant, model, seed, stream, gripper_opening)
     if not gravity:
         plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     plant.Finalize()

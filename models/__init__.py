@@ -122,13 +122,14 @@ def _parser(plant):
 
 
 def add_baxter_arm(plant, mass_scale=1.0, payload_kg=0.0, link_changes=None, arm=ARM,
-                   damping_scale=1.0):
+                   damping_scale=1.0, payload_offset=0.0):
     """Add the left arm (welded to the world at its mount) to `plant`; its model instance.
 
     mass_scale multiplies every link's mass and inertia (a deliberately wrong model);
     link_changes ({link name: LinkChange}) perturbs single links; payload_kg welds a
-    solid sphere of that mass (radius 3 cm) at the gripper point; damping_scale
-    multiplies the joints' damping (the URDF's 0.7 N m s/rad, "toy numbers").
+    solid sphere of that mass (radius 3 cm) at the gripper point, or payload_offset
+    beyond it along the gripper frame's z; damping_scale multiplies the joints' damping
+    (the URDF's 0.7 N m s/rad, "toy numbers").
     """
     if not (np.isfinite(mass_scale) and mass_scale > 0):
         raise ValueError(f"mass_scale: must be a positive number, got {mass_scale}")
@@ -152,12 +153,13 @@ def add_baxter_arm(plant, mass_scale=1.0, payload_kg=0.0, link_changes=None, arm
                              f"{str(exc).splitlines()[0]}") from None
     instance = instances[0]
     if payload_kg:
-        add_payload(plant, instance, payload_kg, arm.gripper_frame)
+        add_payload(plant, instance, payload_kg, arm.gripper_frame, offset=payload_offset)
     return instance
 
 
-def add_payload(plant, instance, mass, frame_name=ARM.gripper_frame, radius=0.03):
-    """Weld a solid sphere of `mass` kg, centred at the gripper point, to the hand."""
+def add_payload(plant, instance, mass, frame_name=ARM.gripper_frame, radius=0.03, offset=0.0):
+    """Weld a solid sphere of `mass` kg, centred at the gripper point (or `offset`
+    beyond it along the frame's z), to the hand."""
     from pydrake.math import RigidTransform
     from pydrake.multibody.tree import SpatialInertia
 
@@ -166,7 +168,7 @@ def add_payload(plant, instance, mass, frame_name=ARM.gripper_frame, radius=0.03
     body = plant.AddRigidBody("payload", instance,
                               SpatialInertia.SolidSphereWithMass(mass, radius))
     plant.WeldFrames(plant.GetFrameByName(frame_name, instance), body.body_frame(),
-                     RigidTransform())
+                     RigidTransform([0.0, 0.0, offset]))
     return body
 
 
@@ -212,3 +214,75 @@ def arm_limits(plant, instance, arm=ARM):
         effort=np.array([actuators[j.name()].effort_limit() for j in joints]),
         damping=np.array([j.default_damping() for j in joints]),
     )
+
+
+GRIPPER_URL = f"package://{PACKAGE_NAME}/baxter_electric_gripper.urdf"
+CONTACT_SCENE_URL = f"package://{PACKAGE_NAME}/pick_and_place_contact.sdf"
+
+
+@dataclass(frozen=True)
+class GripperDescription:
+    """The parallel-jaw gripper of the contact world (models.generate's figures)."""
+
+    url: str
+    finger_joints: tuple      # both prismatic, each the half-opening of its pad's face
+    tcp_offset: float         # m along the gripper frame's z: the grasp point
+    stroke: tuple             # m, each finger's half-opening range
+    force_limit: float        # N per finger
+
+
+def _gripper():
+    from . import generate as g
+    return GripperDescription(url=GRIPPER_URL, finger_joints=("left_finger_joint",
+                                                              "right_finger_joint"),
+                              tcp_offset=g.TCP_Z, stroke=g.FINGER_STROKE,
+                              force_limit=g.FINGER_FORCE_LIMIT)
+
+
+GRIPPER = _gripper()
+
+
+def add_gripper(plant, arm_instance, arm=ARM, gripper=GRIPPER):
+    """The gripper (its own model instance) welded to the arm's gripper frame, its
+    fingers coupled to move symmetrically (as a parallel gripper's rack does; a coupler
+    constraint, which needs a discrete SAP plant)."""
+    path = model_file(gripper.url)
+    _checked(path, "gripper")
+    instance = _parser(plant).AddModels(url=gripper.url)[0]
+    plant.WeldFrames(plant.GetFrameByName(arm.gripper_frame, arm_instance),
+                     plant.GetFrameByName("gripper_base", instance))
+    left, right = (plant.GetJointByName(j, instance) for j in gripper.finger_joints)
+    plant.AddCouplerConstraint(left, right, 1.0, 0.0)
+    return instance
+
+
+def gripper_spatial_inertia(half_opening, gripper=GRIPPER):
+    """The whole gripper's spatial inertia about the gripper frame, fingers at a
+    half-opening (the controller's model carries it as one rigid body)."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(0.0)
+    instance = _parser(plant).AddModels(url=gripper.url)[0]
+    base = plant.GetFrameByName("gripper_base", instance)
+    plant.WeldFrames(plant.world_frame(), base)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    for name in gripper.finger_joints:
+        plant.GetJointByName(name, instance).set_translation(ctx, half_opening)
+    return plant.CalcSpatialInertia(ctx, base, plant.GetBodyIndices(instance))
+
+
+def add_gripper_mass(plant, arm_instance, half_opening, arm=ARM):
+    """The gripper as one rigid body welded at the gripper frame (fingers fixed)."""
+    from pydrake.math import RigidTransform
+
+    body = plant.AddRigidBody("gripper_lumped", arm_instance,
+                              gripper_spatial_inertia(half_opening))
+    plant.WeldFrames(plant.GetFrameByName(arm.gripper_frame, arm_instance), body.body_frame(),
+                     RigidTransform())
+    return body
+
+
+def add_contact_scene(plant, url=CONTACT_SCENE_URL):
+    """Add the contact world's table, marker and obstacle (welded) and the free block."""
+    return add_pick_and_place_scene(plant, url)

@@ -16,6 +16,8 @@ HERE = Path(__file__).resolve().parent
 TABLE = HERE / "baxter_left_arm.toml"
 ARM_FILE = "baxter_left_arm.urdf"
 SCENE_FILE = "pick_and_place_scene.sdf"
+GRIPPER_FILE = "baxter_electric_gripper.urdf"
+CONTACT_SCENE_FILE = "pick_and_place_contact.sdf"
 
 RED = "0.55 0.08 0.08 1"
 BLACK = "0.08 0.08 0.08 1"
@@ -31,6 +33,26 @@ BLOCK_XY = (0.70, 0.55)
 PLACE_XY = (0.70, 0.05)
 OBSTACLE_XY = (0.70, 0.30)
 OBSTACLE_SIZE = (0.20, 0.06, 0.20)
+
+# A parallel-jaw gripper after Rethink's electric gripper (two prismatic fingers moving
+# symmetrically across the gripper frame's y axis). Rethink publishes no masses or
+# forces for it: these figures are assumptions (README, "A pick-and-place with contact").
+# Gripper frame: z is the approach direction (down at the block), fingers close along y.
+GRIPPER_BASE_SIZE = (0.05, 0.12, 0.03)        # m, from z = 0 to 0.03
+GRIPPER_BASE_MASS = 0.30                      # kg
+FINGER_SIZE = (0.02, 0.01, 0.05)              # m (x, thickness along y, length along z)
+FINGER_MASS = 0.02                            # kg each
+FINGER_Z = 0.055                              # m, finger centre along z (pads 0.03 to 0.08)
+FINGER_STROKE = (0.0, 0.045)                  # m, each finger's half-opening (inner face)
+FINGER_FORCE_LIMIT = 40.0                     # N, each finger's actuator
+FINGER_DAMPING = 5.0                          # N s/m
+TCP_Z = 0.07                                  # m, the grasp point (block centre) along z
+BLOCK_MASS = 0.10                             # kg (a 5 cm cube of 800 kg/m^3)
+# Contact: Drake point contact, stiff enough that the squeeze sinks well under 1 mm.
+CONTACT_STIFFNESS = 1.0e5                     # N/m
+CONTACT_DISSIPATION = 5.0                     # s/m (Hunt-Crossley)
+MU_PAD, MU_BLOCK, MU_TABLE = 1.0, 0.8, 0.6
+PAD_RADIUS = 0.002                            # m, the pads' contact spheres (4 a pad)
 
 
 def load_table(path=TABLE):
@@ -163,7 +185,110 @@ def write_models(table_path=TABLE, out_dir=HERE):
     """Regenerate the committed model files; returns the paths written."""
     table = load_table(table_path)
     out_dir = Path(out_dir)
-    files = {ARM_FILE: arm_urdf(table), SCENE_FILE: scene_sdf()}
+    files = {ARM_FILE: arm_urdf(table), SCENE_FILE: scene_sdf(), GRIPPER_FILE: gripper_urdf(),
+             CONTACT_SCENE_FILE: contact_scene_sdf()}
     for name, text in files.items():
         (out_dir / name).write_text(text)
     return [out_dir / n for n in files]
+
+
+def _proximity(mu, tag_style="urdf"):
+    values = (("mu_dynamic", mu), ("mu_static", mu),
+              ("point_contact_stiffness", CONTACT_STIFFNESS),
+              ("hunt_crossley_dissipation", CONTACT_DISSIPATION))
+    if tag_style == "urdf":
+        inner = "".join(f'<drake:{k} value="{v:.12g}"/>' for k, v in values)
+    else:
+        inner = "".join(f"<drake:{k}>{v:.12g}</drake:{k}>" for k, v in values)
+    return f"<drake:proximity_properties>{inner}</drake:proximity_properties>"
+
+
+def _box_inertia(mass, size):
+    x, y, z = size
+    return (f'<mass value="{mass:.12g}"/><inertia ixx="{mass * (y * y + z * z) / 12:.12g}" '
+            f'ixy="0" ixz="0" iyy="{mass * (x * x + z * z) / 12:.12g}" iyz="0" '
+            f'izz="{mass * (x * x + y * y) / 12:.12g}"/>')
+
+
+def _pad_spheres(name, sign):
+    """A finger's pad for contact: PAD_POINTS spheres whose surfaces lie on its inner face,
+    so that a grasp has several contact points a side and resists twisting."""
+    x, _, z = FINGER_SIZE
+    out = []
+    for k, (px, pz) in enumerate([(sx * (x / 2 - PAD_RADIUS), sz * (z / 2 - PAD_RADIUS))
+                                  for sx in (-1, 1) for sz in (-1, 1)]):
+        org = _origin((px, sign * PAD_RADIUS, pz))
+        out.append(f'<collision name="{name}_pad_{k}">{org}<geometry><sphere radius='
+                   f'"{PAD_RADIUS:.12g}"/></geometry>{_proximity(MU_PAD)}</collision>')
+    return "".join(out)
+
+
+def _finger(side, sign):
+    """One finger: a prismatic joint along sign * y, its pad's inner face at q."""
+    name = f"{side}_finger"
+    half = FINGER_SIZE[1] / 2
+    geom = f'<geometry><box size="{_f(FINGER_SIZE)}"/></geometry>'
+    org = _origin((0.0, sign * half, 0.0))
+    return (f'  <link name="{name}"><inertial>{org}{_box_inertia(FINGER_MASS, FINGER_SIZE)}'
+            f'</inertial><visual>{org}{geom}<material name="finger_grey"/></visual>'
+            f'{_pad_spheres(name, sign)}</link>\n'
+            f'  <joint name="{name}_joint" type="prismatic"><parent link="gripper_base"/>'
+            f'<child link="{name}"/>{_origin((0.0, 0.0, FINGER_Z))}'
+            f'<axis xyz="0 {sign} 0"/><limit lower="{FINGER_STROKE[0]:.12g}" '
+            f'upper="{FINGER_STROKE[1]:.12g}" effort="{FINGER_FORCE_LIMIT:.12g}" velocity="0.3"/>'
+            f'<dynamics damping="{FINGER_DAMPING:.12g}"/></joint>\n'
+            f'  <transmission name="{name}_transmission" type="SimpleTransmission"><actuator '
+            f'name="{name}_motor"/><joint name="{name}_joint"/><mechanicalReduction>1'
+            f'</mechanicalReduction></transmission>\n')
+
+
+def gripper_urdf() -> str:
+    """URDF of the parallel-jaw gripper (welded to the arm's gripper frame by the loader)."""
+    base_org = _origin((0.0, 0.0, GRIPPER_BASE_SIZE[2] / 2))
+    geom = f'<geometry><box size="{_f(GRIPPER_BASE_SIZE)}"/></geometry>'
+    return ('<?xml version="1.0"?>\n<!-- Generated by models/generate.py. Do not edit. -->\n'
+            '<robot name="baxter_electric_gripper" xmlns:drake="http://drake.mit.edu">\n'
+            f'  <material name="gripper_black"><color rgba="{BLACK}"/></material>\n'
+            '  <material name="finger_grey"><color rgba="0.6 0.6 0.62 1"/></material>\n'
+            f'  <link name="gripper_base"><inertial>{base_org}'
+            f'{_box_inertia(GRIPPER_BASE_MASS, GRIPPER_BASE_SIZE)}</inertial><visual>{base_org}'
+            f'{geom}<material name="gripper_black"/></visual><collision name="gripper_base">'
+            f'{base_org}{geom}</collision></link>\n'
+            + _finger("left", 1) + _finger("right", -1) + "</robot>\n")
+
+
+def _contact_box(name, size, pose, rgba, mu, mass=None):
+    geom = f"<geometry><box><size>{_f(size)}</size></box></geometry>"
+    inertial = ""
+    if mass is not None:
+        x, y, z = size
+        inertial = (f"<inertial><mass>{mass:.12g}</mass><inertia><ixx>{mass * (y * y + z * z) / 12:.12g}"
+                    f"</ixx><iyy>{mass * (x * x + z * z) / 12:.12g}</iyy><izz>"
+                    f"{mass * (x * x + y * y) / 12:.12g}</izz><ixy>0</ixy><ixz>0</ixz><iyz>0</iyz>"
+                    "</inertia></inertial>")
+    collision = "" if mu is None else (f'<collision name="{name}_collision">{geom}'
+                                       f'{_proximity(mu, "sdf")}</collision>')
+    return (f'    <link name={quoteattr(name)}>\n      <pose>{_f(pose)} 0 0 0</pose>{inertial}\n'
+            f'      <visual name="{name}_visual">{geom}<material><diffuse>{rgba}</diffuse>'
+            f"</material></visual>{collision}\n    </link>\n")
+
+
+def contact_scene_sdf() -> str:
+    """SDFormat of the contact world: table, marker and obstacle welded, the block free."""
+    tx, ty = TABLE_CENTER
+    top = TABLE_TOP_Z
+    welded = [
+        ("table", TABLE_SIZE, (tx, ty, top - TABLE_SIZE[2] / 2), "0.55 0.42 0.30 1", MU_TABLE),
+        ("place_marker", (0.09, 0.09, 0.002), (PLACE_XY[0], PLACE_XY[1], top + 0.001),
+         "0.15 0.6 0.2 1", None),
+        ("obstacle", OBSTACLE_SIZE, (OBSTACLE_XY[0], OBSTACLE_XY[1], top + OBSTACLE_SIZE[2] / 2),
+         "0.25 0.35 0.7 1", MU_TABLE),
+    ]
+    block = _contact_box("block", (BLOCK_SIZE,) * 3,
+                         (BLOCK_XY[0], BLOCK_XY[1], top + BLOCK_SIZE / 2),
+                         "0.95 0.75 0.1 1", MU_BLOCK, mass=BLOCK_MASS)
+    body = "".join(_contact_box(*it) for it in welded) + block
+    body += "".join(_weld(it[0]) for it in welded)
+    return ('<?xml version="1.0"?>\n<!-- Generated by models/generate.py. Do not edit. -->\n'
+            '<sdf version="1.9" xmlns:drake="http://drake.mit.edu">\n'
+            '  <model name="pick_and_place_scene">\n' + body + "  </model>\n</sdf>\n")

@@ -30,4 +30,4 @@ plant:                              # the real arm differs from its model
   payload_kg: 0.0
 plant_config:
   time_step: 0.001                  # discrete plant, stepped with the 1 kHz loop
-  discrete_contact_approximation: sap
+  discrete_contact_approximation: lagged

@@ -34,4 +34,4 @@ plant:
   link_perturbation: 0.05
 plant_config:
   time_step: 0.001
-  discrete_contact_approximation: sap
+  discrete_contact_approximation: lagged

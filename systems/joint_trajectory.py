@@ -40,13 +40,14 @@ class SmoothJointTrajectory:
         """Time the segments for `duration`, keeping every joint under speed_fraction of its limit.
 
         Each segment gets a length proportional to its slowest joint's need,
-        1.875 |dq_k| / (speed_fraction v_k) (at least min_segment), scaled up to fill
-        `duration` when that is longer.
+        1.875 |dq_k| / (speed_fraction v_k) (at least min_segment: a number, or one per
+        segment), scaled up to fill `duration` when that is longer.
         """
         W = np.asarray(waypoints, dtype=float)
         v = np.asarray(speed_limits, dtype=float)
-        need = np.array([max(min_segment, float(np.max(1.875 * np.abs(W[:, i + 1] - W[:, i])
-                                                        / (speed_fraction * v))))
+        floor = np.broadcast_to(np.asarray(min_segment, dtype=float), (W.shape[1] - 1,))
+        need = np.array([max(floor[i], float(np.max(1.875 * np.abs(W[:, i + 1] - W[:, i])
+                                                     / (speed_fraction * v))))
                          for i in range(W.shape[1] - 1)])
         if need.sum() < duration:
             need *= duration / need.sum()

@@ -143,7 +143,8 @@ def test_scene_without_collisions_at_home():
 
 def test_committed_models_match_generator(tmp_path):
     generate.write_models(out_dir=tmp_path)
-    for name in (generate.ARM_FILE, generate.SCENE_FILE):
+    for name in (generate.ARM_FILE, generate.SCENE_FILE, generate.GRIPPER_FILE,
+                 generate.CONTACT_SCENE_FILE):
         assert (tmp_path / name).read_text() == (models.MODELS_DIR / name).read_text(), name
 
 

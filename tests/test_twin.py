@@ -21,7 +21,7 @@ from systems import SmoothJointTrajectory
 
 
 def discrete(step):
-    return MultibodyPlantConfig(time_step=step, discrete_contact_approximation="sap",
+    return MultibodyPlantConfig(time_step=step, discrete_contact_approximation="lagged",
                                 use_sampled_output_ports=False)
 
 

@@ -1,0 +1,105 @@
+"""The pick-and-place that really picks: gripper, free block, contact (discrete SAP plant)."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+import diagrams
+import models
+from diagrams import ArmModel, Nash, Scenario, cli
+from diagrams import equilibrium as eq
+from models import generate as scene
+
+PICK = "scenarios/pick_and_place.yaml"
+
+
+@pytest.fixture(scope="module")
+def main_job(tmp_path_factory):
+    out = tmp_path_factory.mktemp("contact") / "run"
+    assert cli.main(["run", "--config", PICK, "--out", str(out)]) == 0
+    return out
+
+
+def test_the_block_is_picked_carried_over_the_obstacle_and_placed(main_job):
+    m = json.loads((main_job / "metrics.json").read_text())
+    b = m["block"]
+    assert m["status"]["status"] == "ok" and m["config"]["world"] == "contact"
+    assert b["grasped"] and b["lifted"] and not b["block_dropped"]
+    assert b["distance_to_marker_m"] <= 0.01 and b["tilt_deg"] <= 5.0
+    assert b["carried_translation_m"] <= 0.002 and b["carried_rotation_deg"] <= 2.0
+    assert not b["touched_obstacle"]
+    assert b["max_finger_penetration_m"] <= 0.001
+    # The block was moved by physics: it ends where the arm put it, not where a script
+    # would (the final pose is the plant's, the marker's centre is only near it).
+    data = np.load(main_job / "timeseries.npz")
+    final = data["block_state"][-1, 4:7]
+    np.testing.assert_allclose(final, b["final_position_m"])
+    assert 0.0 < np.linalg.norm(final[:2] - np.array(scene.PLACE_XY))
+    assert final[2] == pytest.approx(scene.TABLE_TOP_Z + scene.BLOCK_SIZE / 2, abs=1e-3)
+
+
+def _replay_payload(html):
+    """The replay's commands: its base64 blocks, decoded."""
+    import base64
+    import re
+    out = b""
+    for chunk in re.findall(r"[A-Za-z0-9+/=]{100,}", html):
+        try:
+            out += base64.b64decode(chunk + "=" * (-len(chunk) % 4))
+        except ValueError:
+            pass
+    return out
+
+
+def test_the_replay_shows_physics_and_contact_forces(main_job):
+    payload = _replay_payload((main_job / "replay.html").read_text())
+    assert b"contact_forces" in payload            # Drake's ContactVisualizer's arrows
+    assert b"pick_and_place_scene/block" in payload
+    assert b"carried_block" not in payload         # no scripted picture of the block
+
+
+def _pick(**grasp):
+    base = diagrams.load_scenario(PICK)
+    return dataclasses.replace(base, grasp=dataclasses.replace(base.grasp, **grasp))
+
+
+def test_a_grip_too_weak_drops_the_block_and_says_when_and_where():
+    """0.3 N a finger holds at most 2 x 0.8 x 0.3 = 0.48 N of the block's 0.98 N weight."""
+    run = diagrams.simulate(dataclasses.replace(_pick(finger_force_n=0.3), duration=9.0))
+    b = run.metrics["block"]
+    assert b["grasped"] and b["block_dropped"]
+    plan = run.loop.plan
+    assert plan.grasp_end <= b["dropped_at_s"] <= plan.release_time
+    assert np.linalg.norm(np.array(b["dropped_at_m"][:2]) - np.array(scene.BLOCK_XY)) < 0.05
+
+
+def test_an_unknown_payload_sags_as_the_stability_prediction_says():
+    """Held still in the air after the lift, the arm that does not know the block sags to
+    the equilibrium the stability machinery predicts for that payload at that posture."""
+    run = diagrams.simulate(dataclasses.replace(
+        _pick(payload_known=False, hold_after_lift_s=6.0), duration=14.0))
+    times = dict(zip(run.loop.plan.names, run.loop.plan.trajectory.times))
+    q_lift = run.loop.plan.trajectory.eval(times["lift"])[0]
+    k = int(np.argmin(np.abs(run.t - times["lift (hold)"])))
+    sag = run.q[k] - q_lift
+    predicted = eq.equilibrium_loop(Scenario(
+        controller=Nash(preset="paper"),
+        plant=ArmModel(with_gripper=True, payload_kg=scene.BLOCK_MASS,
+                       payload_offset_m=models.GRIPPER.tcp_offset),
+        controller_model=ArmModel(with_gripper=True)), q_des=q_lift)[2][:7] - q_lift
+    big = np.abs(predicted) > 0.02
+    assert big.sum() >= 2
+    np.testing.assert_allclose(sag[big], predicted[big], rtol=0.2)
+    # Known, the same payload leaves no such sag.
+    known = diagrams.simulate(dataclasses.replace(_pick(hold_after_lift_s=6.0), duration=14.0))
+    assert np.max(np.abs(known.q[k] - q_lift)) < 0.1 * np.max(np.abs(predicted))
+
+
+def test_the_contact_world_needs_a_discrete_plant():
+    with pytest.raises(diagrams.ConfigError, match="plant_config.time_step: 0.0 is invalid"):
+        Scenario(world="contact").validate()
+    with pytest.raises(diagrams.ConfigError, match="grasp.finger_force_n"):
+        dataclasses.replace(diagrams.load_scenario(PICK),
+                            grasp=diagrams.contact.Grasp(finger_force_n=-1.0)).validate()

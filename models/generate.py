@@ -203,11 +203,16 @@ def _proximity(mu, tag_style="urdf"):
     return f"<drake:proximity_properties>{inner}</drake:proximity_properties>"
 
 
-def _box_inertia(mass, size):
+def _box_moments(mass, size):
+    """(Ixx, Iyy, Izz) of a solid box about its centre."""
     x, y, z = size
-    return (f'<mass value="{mass:.12g}"/><inertia ixx="{mass * (y * y + z * z) / 12:.12g}" '
-            f'ixy="0" ixz="0" iyy="{mass * (x * x + z * z) / 12:.12g}" iyz="0" '
-            f'izz="{mass * (x * x + y * y) / 12:.12g}"/>')
+    return mass * (y * y + z * z) / 12, mass * (x * x + z * z) / 12, mass * (x * x + y * y) / 12
+
+
+def _box_inertia(mass, size):
+    ixx, iyy, izz = _box_moments(mass, size)
+    return (f'<mass value="{mass:.12g}"/><inertia ixx="{ixx:.12g}" ixy="0" ixz="0" '
+            f'iyy="{iyy:.12g}" iyz="0" izz="{izz:.12g}"/>')
 
 
 def _pad_spheres(name, sign):
@@ -261,10 +266,9 @@ def _contact_box(name, size, pose, rgba, mu, mass=None):
     geom = f"<geometry><box><size>{_f(size)}</size></box></geometry>"
     inertial = ""
     if mass is not None:
-        x, y, z = size
-        inertial = (f"<inertial><mass>{mass:.12g}</mass><inertia><ixx>{mass * (y * y + z * z) / 12:.12g}"
-                    f"</ixx><iyy>{mass * (x * x + z * z) / 12:.12g}</iyy><izz>"
-                    f"{mass * (x * x + y * y) / 12:.12g}</izz><ixy>0</ixy><ixz>0</ixz><iyz>0</iyz>"
+        ixx, iyy, izz = _box_moments(mass, size)
+        inertial = (f"<inertial><mass>{mass:.12g}</mass><inertia><ixx>{ixx:.12g}</ixx><iyy>"
+                    f"{iyy:.12g}</iyy><izz>{izz:.12g}</izz><ixy>0</ixy><ixz>0</ixz><iyz>0</iyz>"
                     "</inertia></inertial>")
     collision = "" if mu is None else (f'<collision name="{name}_collision">{geom}'
                                        f'{_proximity(mu, "sdf")}</collision>')

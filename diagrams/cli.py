@@ -1,4 +1,4 @@
-"""baxter-nash: the command line (run, stability, solve, info).
+"""baxter-nash: the command line (run, stability, solve, compare, campaign, info).
 
 Exit status: 0 done; 2 bad input (one line on stderr naming the option, field or file,
 before any work starts); 3 the work ran but its result is not fine (a run that left the
@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import logging
+import os
 import signal
 import sys
 import time
@@ -85,21 +86,27 @@ def _progress(stream=None):
 
 
 def _quiet_drake():
-    """Drake's INFO lines (e.g. 'Meshcat listening') mean nothing for an offline replay."""
+    """Drake's INFO lines (e.g. 'Meshcat listening') mean nothing for an offline replay;
+    Dask's own, of a campaign's cluster, only interleave with the progress."""
     logging.getLogger("drake").setLevel(logging.WARNING)
+    logging.getLogger("distributed").setLevel(logging.ERROR)
 
 
 def cmd_run(args):
+    return _run_scenario(_scenario(args), args.out, args.overwrite, args.no_replay)
+
+
+def _run_scenario(cfg, out, overwrite, no_replay):
+    """Simulate a validated scenario and write every output of `run` into out."""
     from diagrams import build_closed_loop, run_loop
     from diagrams.metrics import compute_metrics
     from diagrams.output_dir import StagedOutput
     from diagrams.simulate import add_ideal_run
     from diagrams.outputs import write_outputs
 
-    cfg = _scenario(args)
-    with StagedOutput(args.out, args.overwrite) as staged:
+    with StagedOutput(out, overwrite) as staged:
         meshcat = None
-        if not args.no_replay:
+        if not no_replay:
             from diagrams import replay
             meshcat = replay.start_meshcat()
         print(f"baxter-nash run: {type(cfg.controller).__name__}"
@@ -114,7 +121,7 @@ def cmd_run(args):
         staged.commit()
     m = result.metrics
     print(f"wrote {staged.target}: metrics.json, timeseries.npz, figures/"
-          + ("" if args.no_replay else ", replay.html"))
+          + ("" if no_replay else ", replay.html"))
     costs = ""
     if m["cost_final"] is not None:
         costs = ", costs " + ", ".join(f"J{i + 1} = {a:.6g} (optimum {b:.6g})" for i, (a, b) in
@@ -126,6 +133,81 @@ def cmd_run(args):
         s = result.status
         print(f"baxter-nash run: {s.status} at t = {s.time_s:.3f} s: {s.detail} (the outputs "
               "cover the run up to then)", file=sys.stderr)
+        return EXIT_NOT_FINE
+    return EXIT_OK
+
+
+def _campaign_progress(stream=None):
+    """Runs done, failures and the time left: in place on a terminal, else every 10 %."""
+    stream = stream or sys.stdout
+    tty = stream.isatty()
+    state = {"decile": -1}
+
+    def report(done, total, failed, left):
+        eta = "" if left is None else f", {int(left // 60)}:{int(left % 60):02d} left"
+        line = f"  {done} / {total} runs, {failed} not ok{eta}"
+        if tty:
+            width = 30
+            bar = "#" * int(width * done / total)
+            print(f"\r  [{bar:<{width}}]{line}", end="\n" if done >= total else "",
+                  file=stream, flush=True)
+            return
+        decile = int(10 * done / total)
+        if decile > state["decile"]:
+            state["decile"] = decile
+            print(line, file=stream, flush=True)
+    return report
+
+
+def cmd_campaign(args):
+    try:
+        import dask.distributed  # noqa: F401
+        import pyarrow  # noqa: F401
+    except ImportError as exc:
+        raise CliError(f"campaign: needs dask[distributed] and pyarrow ({exc.name} is missing); "
+                       "install them: pip install -e '.[campaign]'") from None
+    from diagrams.campaign import load_campaign
+    from diagrams.campaign_run import run_campaign
+    from diagrams.campaign_store import read_results
+    from diagrams.campaign_summary import outcome_table, write_summary
+
+    plan = load_campaign(args.file)
+    if args.run is not None:
+        run = plan.run(args.run)
+        shown = ", ".join(f"{k} = {v}" if isinstance(v, int) else f"{k} = {v:.6g}"
+                          for k, v in run.values.items())
+        print(f"baxter-nash campaign: run {run.index} of {plan.size}: {run.label}"
+              f"{', ' + shown if shown else ''}", flush=True)
+        return _run_scenario(run.scenario, args.out or f"outputs/campaign-run-{run.index}",
+                             args.overwrite, args.no_replay)
+    out = args.out or "outputs/campaign"
+    where = f"the cluster at {args.scheduler}" if args.scheduler else \
+        f"{args.workers or os.cpu_count()} local workers"
+    print(f"baxter-nash campaign: {plan.size} runs ({len(plan.controllers)} controllers, "
+          f"{len(plan.points)} grid points, {plan.campaign.samples} samples) on {where}",
+          flush=True)
+    try:
+        result = run_campaign(plan, out, args.resume, args.overwrite, args.workers,
+                              args.scheduler, progress=_campaign_progress())
+    except (KeyboardInterrupt, Interrupted) as exc:
+        try:
+            saved = len(read_results(out))
+        except Exception:
+            saved = 0
+        name = exc.args[0] if isinstance(exc, Interrupted) else "SIGINT"
+        print(f"\nbaxter-nash campaign: interrupted ({name}); {saved} of {plan.size} runs are "
+              f"saved in {out}; continue with --resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    write_summary(plan, result.rows, result, out, args.file)
+    for t in outcome_table(plan, result.rows):
+        print(f"  {t['controller']}: {t['ok']} / {t['runs']} ok, {t['within']} within "
+              f"{plan.campaign.tolerance_rad:g} rad, {t['unstable']} unstable, {t['limits']} "
+              f"left the limits, {t['error']} errors")
+    print(f"wrote {out}: results.parquet, summary.md, figures/ ({result.ran} runs in "
+          f"{result.wall_time_s:.1f} s)")
+    if any(r["status"] == "error" for r in result.rows):
+        print("baxter-nash campaign: some runs raised (status error); see summary.md",
+              file=sys.stderr)
         return EXIT_NOT_FINE
     return EXIT_OK
 
@@ -271,6 +353,24 @@ def build_parser():
     p.add_argument("--no-margins", action="store_true",
                    help="skip the model-error and delay margins")
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("campaign", help="thousands of perturbed runs on Dask (a local "
+                                        "cluster by default)")
+    p.add_argument("file", help="campaign YAML: base, controllers, vary, samples, seed")
+    p.add_argument("--out", help="output directory (default outputs/campaign; with --run "
+                                 "outputs/campaign-run-INDEX)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="local worker processes (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on an existing Dask cluster: its scheduler's address or file")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the campaign in --out, skipping every finished run")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier baxter-nash output in --out")
+    p.add_argument("--run", type=int, metavar="INDEX",
+                   help="reproduce one run alone, with every output of `run`")
+    p.add_argument("--no-replay", action="store_true", help="with --run: skip the replay")
+    p.set_defaults(func=cmd_campaign)
 
     p = sub.add_parser("info", help="summary of the arm model")
     p.set_defaults(func=cmd_info)

@@ -135,15 +135,19 @@ def _controller_inputs(scenario, desired, state, trajectory, models_, limits, x0
         command_latency=command, initial_state=x0, duration=scenario.duration)
 
 
-def scenario_plan(scenario):
-    """The planned task for the scenario's world (the contact world grasps at the
-    gripper's grasp point and dwells for the fingers)."""
+def plan_inputs(scenario):
+    """The arguments of plan_pick_and_place for the scenario's world (the contact world
+    grasps at the gripper's grasp point and dwells for the fingers)."""
     if scenario.world == "contact":
         g = scenario.grasp
-        return plan_pick_and_place(float(scenario.trajectory_duration),
-                                   models.GRIPPER.tcp_offset, float(g.dwell_s),
-                                   float(g.hold_after_lift_s))
-    return plan_pick_and_place(float(scenario.trajectory_duration))
+        return (float(scenario.trajectory_duration), models.GRIPPER.tcp_offset,
+                float(g.dwell_s), float(g.hold_after_lift_s))
+    return (float(scenario.trajectory_duration),)
+
+
+def scenario_plan(scenario):
+    """The planned task for the scenario's world (see plan_inputs)."""
+    return plan_pick_and_place(*plan_inputs(scenario))
 
 
 def _check_gravity(scenario, outputs):
@@ -204,16 +208,20 @@ def _add_world(builder, scenario):
     return add_welded_world(builder, scenario)
 
 
-def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=True):
+def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=True, plan=None):
     """Build the scenario's closed loop (see the module docstring).
 
     trajectory: a SmoothJointTrajectory to track instead of the planned task (checked
     against the joint limits; the contact world's grasp needs the plan). meshcat: a
     pydrake Meshcat to record on (see diagrams.replay). log: add the loggers (off for
-    linearisation).
+    linearisation). plan: the scenario's `scenario_plan`, when the caller has it (a
+    campaign plans once for all its runs).
     """
     scenario.validate()
-    plan = scenario_plan(scenario) if trajectory is None else None
+    if trajectory is not None and plan is not None:
+        raise ValueError("build_closed_loop: give a trajectory or a plan, not both")
+    if plan is None and trajectory is None:
+        plan = scenario_plan(scenario)
     trajectory = plan.trajectory if plan is not None else trajectory
     builder = DiagramBuilder()
     world = _add_world(builder, scenario)

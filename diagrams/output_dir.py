@@ -24,7 +24,7 @@ class OutputError(Exception):
     """An output location cannot be used; the message names it and the fix."""
 
 
-def _resolve(out, option):
+def resolve_out(out, option):
     if out is None or str(out).strip() == "":
         raise OutputError(f"{option}: empty path; name a directory to write into")
     return Path(out).expanduser().resolve()
@@ -39,7 +39,7 @@ def is_ours(path):
         return False
 
 
-def _missing_parents(path):
+def missing_parents(path):
     """The ancestors of `path` that do not exist yet, outermost first."""
     missing = []
     for parent in path.parents:
@@ -100,7 +100,7 @@ class StagedOutput:
     """
 
     def __init__(self, out, overwrite, option="--out", kind="directory"):
-        self.target = _resolve(out, option)
+        self.target = resolve_out(out, option)
         self.option, self.kind, self.overwrite = option, kind, overwrite
         self.created_parents = []
         self.lock = None
@@ -134,7 +134,7 @@ class StagedOutput:
                 break
 
     def __enter__(self):
-        missing = _missing_parents(self.target)
+        missing = missing_parents(self.target)
         try:
             for p in missing:
                 p.mkdir()

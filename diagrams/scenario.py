@@ -213,8 +213,11 @@ def _refuse_old_layout(text, name):
 
 def load_scenario(filename, base=None):
     """A validated Scenario from a YAML file; fields absent keep `base`'s values."""
-    text = read_text(filename)
-    name = f"config {filename}"
+    return load_scenario_text(read_text(filename), f"config {filename}", base)
+
+
+def load_scenario_text(text, name="config", base=None):
+    """A validated Scenario from YAML text; `name` says where it came from in errors."""
     _refuse_old_layout(text, name)
     cfg = load_typed(Scenario, text, base or Scenario(), name)
     return cfg.validate()

@@ -180,13 +180,14 @@ def run_loop(loop: ClosedLoop, progress=None):
     return result
 
 
-def simulate(scenario: Scenario, meshcat=None, progress=None):
+def simulate(scenario: Scenario, meshcat=None, progress=None, plan=None):
     """Build and run the scenario; returns a SimulationResult with its metrics.
 
     progress: optional callable(t, duration) called about every simulated second.
+    plan: the scenario's plan when the caller has it (see build_closed_loop).
     """
     from .metrics import compute_metrics
-    loop = build_closed_loop(scenario, meshcat=meshcat)
+    loop = build_closed_loop(scenario, meshcat=meshcat, plan=plan)
     result = run_loop(loop, progress)
     result.metrics = compute_metrics(result)
     return result

@@ -220,23 +220,34 @@ def plan_key(duration, tcp_offset, dwell, hold, check_dt):
     return h.hexdigest()[:24]
 
 
+def plan_arrays(plan):
+    """The plan as plain arrays (what the disk cache stores and a campaign sends to its
+    workers: no pydrake object)."""
+    fields = {k: getattr(plan, k) for k in Plan.__dataclass_fields__ if k != "trajectory"}
+    fields["names"] = np.array(fields["names"])
+    return dict(times=plan.trajectory.times, waypoints=plan.trajectory.waypoints, **fields)
+
+
+def plan_from_arrays(arrays):
+    """The Plan of `plan_arrays`."""
+    values = {k: np.asarray(v) for k, v in arrays.items()}
+    traj = SmoothJointTrajectory(values.pop("times"), values.pop("waypoints"))
+    names = tuple(str(n) for n in values.pop("names"))
+    scalars = {k: (float(v) if v.ndim == 0 else v) for k, v in values.items()}
+    return Plan(trajectory=traj, names=names, **scalars)
+
+
 def _save(plan, path):
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    fields = {k: getattr(plan, k) for k in Plan.__dataclass_fields__ if k != "trajectory"}
-    fields["names"] = np.array(fields["names"])
     with open(tmp, "wb") as f:
-        np.savez(f, times=plan.trajectory.times, waypoints=plan.trajectory.waypoints, **fields)
+        np.savez(f, **plan_arrays(plan))
     os.replace(tmp, path)
 
 
 def _load(path):
     with np.load(path) as d:
-        values = {k: d[k] for k in d.files}
-    traj = SmoothJointTrajectory(values.pop("times"), values.pop("waypoints"))
-    names = tuple(str(n) for n in values.pop("names"))
-    scalars = {k: (float(v) if v.ndim == 0 else v) for k, v in values.items()}
-    return Plan(trajectory=traj, names=names, **scalars)
+        return plan_from_arrays({k: d[k] for k in d.files})
 
 
 @functools.lru_cache(maxsize=16)

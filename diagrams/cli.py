@@ -171,6 +171,14 @@ def cmd_campaign(args):
     from diagrams.campaign_store import read_results
     from diagrams.campaign_summary import outcome_table, write_summary
 
+    if args.run is not None:
+        extra = [flag for flag, on in (("--workers", args.workers), ("--scheduler", args.scheduler),
+                                       ("--resume", args.resume)) if on]
+        if extra:
+            raise CliError(f"{', '.join(extra)}: apply to the whole campaign, not to --run "
+                           "(one run, in this process); drop them")
+    elif args.no_replay:
+        raise CliError("--no-replay: applies with --run (a campaign writes no replays); drop it")
     plan = load_campaign(args.file)
     if args.run is not None:
         run = plan.run(args.run)
@@ -178,9 +186,9 @@ def cmd_campaign(args):
                           for k, v in run.values.items())
         print(f"baxter-nash campaign: run {run.index} of {plan.size}: {run.label}"
               f"{', ' + shown if shown else ''}", flush=True)
-        return _run_scenario(run.scenario, args.out or f"outputs/campaign-run-{run.index}",
-                             args.overwrite, args.no_replay)
-    out = args.out or "outputs/campaign"
+        out = f"outputs/campaign-run-{run.index}" if args.out is None else args.out
+        return _run_scenario(run.scenario, out, args.overwrite, args.no_replay)
+    out = "outputs/campaign" if args.out is None else args.out
     where = f"the cluster at {args.scheduler}" if args.scheduler else \
         f"{args.workers or os.cpu_count()} local workers"
     print(f"baxter-nash campaign: {plan.size} runs ({len(plan.controllers)} controllers, "
@@ -386,6 +394,7 @@ def main(argv=None):
     from analysis import GameSpecError, IndefiniteWeightWarning, NashSolveError
     from diagrams import ConfigError, PlanningError
     from diagrams.output_dir import OutputError
+    from diagrams.simulate import SimulationError
     from models import ModelFileError
 
     warnings.simplefilter("ignore", IndefiniteWeightWarning)
@@ -395,7 +404,7 @@ def main(argv=None):
     try:
         return args.func(args)
     except (CliError, ConfigError, GameSpecError, NashSolveError, ModelFileError,
-            PlanningError, OutputError) as exc:
+            PlanningError, OutputError, SimulationError) as exc:
         print(f"{prog}: error: {str(exc).splitlines()[0]}", file=sys.stderr)
         return EXIT_USAGE
     except (KeyboardInterrupt, Interrupted) as exc:

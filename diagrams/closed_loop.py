@@ -13,6 +13,7 @@ The diagram keeps named subsystems and exports `state` (the arm's [q; v]), `desi
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 from dataclasses import dataclass
 
@@ -146,8 +147,16 @@ def plan_inputs(scenario):
 
 
 def scenario_plan(scenario):
-    """The planned task for the scenario's world (see plan_inputs)."""
-    return plan_pick_and_place(*plan_inputs(scenario))
+    """The planned task for the scenario's world (see plan_inputs); ConfigError when the
+    joints' speed limits make it longer than the scenario's trajectory_duration."""
+    plan = plan_pick_and_place(*plan_inputs(scenario))
+    actual = plan.trajectory.end_time
+    if actual > scenario.trajectory_duration * (1 + 1e-9):
+        raise ConfigError(
+            f"trajectory_duration: {scenario.trajectory_duration:g} s is shorter than the joint "
+            f"speed limits allow: the task takes at least {actual:.4g} s at half of them; give "
+            f"at least {math.ceil(actual * 10) / 10:g}")
+    return plan
 
 
 def _check_gravity(scenario, outputs):

@@ -145,6 +145,11 @@ class Scenario:
         check_number("simulator_config.max_step_size", s.max_step_size, 0.0, 1.0)
         if s.use_error_control:
             check_number("simulator_config.accuracy", s.accuracy, 1e-14, 0.1)
+        if s.start_time != 0.0:
+            raise ConfigError(f"simulator_config.start_time: {s.start_time!r} is invalid; a "
+                              "scenario starts at t = 0 (its trajectory and initial error do)")
+        check_number("simulator_config.target_realtime_rate", s.target_realtime_rate, 0.0,
+                     low_open=False)
 
     def _validate_rates(self):
         h, step = self.hardware.control_period, self.plant_config.time_step

@@ -148,6 +148,20 @@ def _advance(sim, duration, progress):
     return result
 
 
+class SimulationError(RuntimeError):
+    """Drake's simulator failed; the message names the time and the likely field."""
+
+
+def _failure(scenario, sim, exc):
+    s = scenario.simulator_config
+    fields = (f"plant_config.time_step ({scenario.plant_config.time_step:g})"
+              if scenario.plant_config.time_step and not sim.get_context().num_continuous_states()
+              else f"simulator_config.accuracy ({s.accuracy:g}), max_step_size "
+                   f"({s.max_step_size:g}) or integration_scheme ({s.integration_scheme})")
+    return (f"the simulation failed at t = {sim.get_context().get_time():.4g} s: "
+            f"{str(exc).strip().splitlines()[0]}; the likely field: {fields}")
+
+
 def _logged(loop, ctx):
     logs = {name: lg.FindLog(ctx) for name, lg in loop.loggers.items()}
     t = logs["state"].sample_times()
@@ -165,8 +179,13 @@ def run_loop(loop: ClosedLoop, progress=None):
         start_recording(loop.visualization)
     sim.Initialize()
     wall0 = time.perf_counter()
-    _advance(sim, loop.scenario.duration, progress)
+    try:
+        _advance(sim, loop.scenario.duration, progress)
+    except RuntimeError as exc:
+        raise SimulationError(_failure(loop.scenario, sim, exc)) from None
     wall = time.perf_counter() - wall0
+    if not status.ok:                  # the logs end where the monitor stopped the run
+        loop.diagram.ForcedPublish(sim.get_context())
     t, data = _logged(loop, sim.get_context())
     n = loop.n
     state = data.pop("state")

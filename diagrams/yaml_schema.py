@@ -62,7 +62,7 @@ def _check_scalar(schema, node, path):
                           f"{'list' if isinstance(node, yaml.SequenceNode) else 'mapping'}"
                           f"{_where(node)}")
     tag = node.tag.rsplit(":", 1)[-1]
-    if schema is bool and node.value not in _BOOL_WORDS:
+    if schema is bool and (node.value not in _BOOL_WORDS or tag != "bool"):
         raise ConfigError(f"{path}: {node.value!r} is not a boolean{_where(node)}; write "
                           "true or false")
     if schema in (int, float) and (tag == "bool" or _number(node.value) is None):
@@ -89,7 +89,11 @@ def _check_mapping(schema, node, path):
         check_node(fields[key], value_node, sub)
 
 
-def check_node(schema, node, path):
+def _local_tag(node):
+    return node.tag[1:] if node.tag.startswith("!") and not node.tag.startswith("!!") else None
+
+
+def check_node(schema, node, path, tag_checked=False):
     """Raise ConfigError naming `path` where `node` does not fit `schema`."""
     args = _union_args(schema)
     if args is not None:
@@ -101,12 +105,14 @@ def check_node(schema, node, path):
         if len(options) == 1:
             return check_node(options[0], node, path)
         tags = {a.__name__: a for a in options}
-        tag = node.tag[1:] if node.tag.startswith("!") and not node.tag.startswith("!!") \
-            else None
+        tag = _local_tag(node)
         if tag is not None and tag not in tags:
             raise ConfigError(f"{path}: unknown type !{tag}{_where(node)}; choose one of "
                               + ", ".join(f"!{t}" for t in tags))
-        return check_node(tags[tag] if tag else options[0], node, path)
+        return check_node(tags[tag] if tag else options[0], node, path, tag_checked=True)
+    if _local_tag(node) is not None and not tag_checked:
+        raise ConfigError(f"{path}: unexpected type tag !{_local_tag(node)}{_where(node)}; this "
+                          "field has one type: drop the tag")
     origin = typing.get_origin(schema)
     if origin in (list, typing.List):
         if not isinstance(node, yaml.SequenceNode):
@@ -156,7 +162,7 @@ def load_typed(schema, text, defaults, name="config"):
     from pydrake.common.yaml import yaml_load_typed
 
     root = _compose(text, name)
-    if root is None:
+    if root is None or _is_null(root):
         return dataclasses.replace(defaults)
     check_node(schema, root, "")
     try:

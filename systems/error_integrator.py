@@ -42,7 +42,10 @@ def ErrorIntegrator_(T):
         def _rate(self, context):
             e1 = self.e1.Eval(context)
             tau = self.torque.Eval(context)
-            value = (lambda x: x.value()) if T == AutoDiffXd else float
+            if T == float:
+                held = (np.abs(tau) >= self.effort_limits) & (e1 * tau > 0)
+                return np.where(held, 0.0, e1)
+            value = lambda x: x.value()     # noqa: E731
             held = [abs(value(tau[k])) >= self.effort_limits[k] and value(e1[k]) * value(tau[k]) > 0
                     for k in range(e1.size)]
             return np.array([0.0 * e1[k] if held[k] else e1[k] for k in range(e1.size)])

@@ -29,7 +29,8 @@ def JointFriction_(T):
             self.n = n
             self.state = self.DeclareVectorInputPort("state", 2 * n)
             self.generalized_force = self.DeclareVectorOutputPort(
-                "generalized_force", n, self.CalcGeneralizedForce)
+                "generalized_force", n, self.CalcGeneralizedForce,
+                prerequisites_of_calc={self.input_port_ticket(self.state.get_index())})
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.coulomb, other.viscous, other.smoothing_speed,

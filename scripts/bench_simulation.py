@@ -1,0 +1,39 @@
+#!/usr/bin/env python
+"""The project's loops against an all-C++ Drake loop (diagrams.performance): interleaved
+repetitions, the ratios, the controller step, the build and the start-up time, as JSON.
+
+    .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--out FILE]
+"""
+
+import argparse
+import json
+import warnings
+
+from analysis import IndefiniteWeightWarning
+from diagrams import load_scenario
+from diagrams.controllers import Nash
+from diagrams.performance import benchmark
+from diagrams.scenario import Scenario
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repetitions", type=int, default=5, help="interleaved rounds (>= 1)")
+    ap.add_argument("--twin", default="scenarios/baxter_twin.yaml", help="the twin scenario")
+    ap.add_argument("--out", default="outputs/bench_simulation.json", help="JSON file")
+    args = ap.parse_args()
+    if args.repetitions < 1:
+        ap.error(f"--repetitions: {args.repetitions} is invalid; give at least 1")
+    warnings.simplefilter("ignore", IndefiniteWeightWarning)
+    ideal = Scenario(controller=Nash(preset="paper"))
+    result = benchmark(ideal, load_scenario(args.twin), args.repetitions)
+    text = json.dumps(result, indent=2)
+    print(text)
+    from pathlib import Path
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(text + "\n")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -18,11 +18,11 @@ import warnings
 from dataclasses import dataclass
 
 from .campaign import CampaignPlan, dump_campaign
-from .campaign_store import CampaignDirectory, ResultStore, flatten
+from .campaign_store import CampaignDirectory, ResultStore, flatten, record_session
 from .yaml_schema import ConfigError
 
 STATUS = {"ok": "ok", "diverged": "unstable", "left_joint_limits": "limits"}
-DROPPED = ("config", "versions", "schema", "joints", "ideal", "status")
+DROPPED = ("config", "versions", "schema", "joints", "ideal", "status", "controller")
 WORKERS_MAX = 256
 
 
@@ -105,11 +105,12 @@ class CampaignResult:
     ran: int                    # runs executed now (the rest were resumed)
     wall_time_s: float
     workers: int
+    sessions: list              # every invocation that ran runs (campaign_store.SESSIONS)
 
 
 def _labelled(run, row):
-    return {"index": run.index, "controller": run.label, "point": run.point,
-            "sample": run.sample, **run.values, **row}
+    return {**row, "index": run.index, "controller": run.label, "point": run.point,
+            "sample": run.sample, **run.values}
 
 
 def _killed_row(exc):
@@ -176,4 +177,7 @@ def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers
                 _gather(c, futures, store, progress, written, plan.size, len(done))
             finally:
                 rows = store.close()
-    return CampaignResult(rows, len(todo), time.perf_counter() - start, n_workers)
+                wall = time.perf_counter() - start
+                sessions = record_session(directory.target, len(rows) - len(done), wall,
+                                          n_workers)
+    return CampaignResult(rows, len(todo), wall, n_workers, sessions)

@@ -3,6 +3,7 @@
     DIR/.baxter-nash-output     the marker (this tool wrote DIR; --overwrite may replace it)
     DIR/campaign.yaml           the campaign, base inline (what --resume checks against)
     DIR/results.parquet         one row per finished run, rewritten as runs finish
+    DIR/sessions.json           each invocation that ran runs: how many, workers, wall time
     DIR/.parts/run-NNNNNN.parquet   a run finished since the last rewrite
 
 Each finished run is written at once as its own part file (atomically), and the parts
@@ -23,6 +24,7 @@ from .output_dir import (MARKER, MARKER_SCHEMA, Lock, OutputError, is_ours, miss
                          resolve_out)
 
 RESULTS = "results.parquet"
+SESSIONS = "sessions.json"
 CAMPAIGN = "campaign.yaml"
 PARTS = ".parts"
 LEADING = ("index", "controller", "point", "sample", "status", "error", "wall_time_s")
@@ -185,3 +187,22 @@ class CampaignDirectory:
             self.lock.release()
         return False
 
+
+
+def record_session(directory, ran, wall_time_s, workers):
+    """Append an invocation that ran runs to DIR/sessions.json; returns every session."""
+    path = Path(directory) / SESSIONS
+    sessions = read_sessions(directory)
+    if ran:
+        sessions.append(dict(runs=ran, workers=workers, wall_time_s=wall_time_s))
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(json.dumps(sessions, indent=1) + "\n")
+        os.replace(tmp, path)
+    return sessions
+
+
+def read_sessions(directory):
+    try:
+        return json.loads((Path(directory) / SESSIONS).read_text())
+    except (OSError, ValueError):
+        return []

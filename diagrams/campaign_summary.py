@@ -114,14 +114,23 @@ def _worst_lines(plan, rows, campaign_file, out_dir):
     return lines
 
 
+def _sessions_text(sessions):
+    if not sessions:
+        return "no runs were run"
+    parts = [f"{s['runs']} runs on {s['workers']} workers in {s['wall_time_s']:.0f} s"
+             for s in sessions]
+    return ("run in one go: " if len(sessions) == 1 else "run in sessions: ") + "; ".join(parts)
+
+
 def summary_markdown(plan, rows, result, campaign_file, out_dir):
     tol = plan.campaign.tolerance_rad
     errors = Counter(r["error"] for r in rows if r["status"] == "error")
+    points = f"{len(plan.points)} grid point{'s' if len(plan.points) != 1 else ''}"
     lines = [f"# Campaign {campaign_file}", "",
-             f"{len(rows)} runs of {plan.size} ({result.ran} run now on {result.workers} "
-             f"workers in {result.wall_time_s:.1f} s); {len(plan.controllers)} controllers, "
-             f"{len(plan.points)} grid points, {plan.campaign.samples} samples, seed "
-             f"{plan.campaign.seed}.", "", "Varied:", *(_varied_lines(plan) or ["- nothing"]),
+             f"{len(rows)} runs of {plan.size}: {len(plan.controllers)} controllers, {points}, "
+             f"{plan.campaign.samples} samples, seed {plan.campaign.seed}; "
+             f"{_sessions_text(result.sessions)}.", "",
+             "Varied:", *(_varied_lines(plan) or ["- nothing"]),
              "", "## Outcomes", "",
              "`ok`: ran to the end within the joint limits; `unstable`: diverged (a joint "
              "faster than 10 times its limit); `limits`: left the joint limits; `error`: the "

@@ -159,18 +159,16 @@ def _campaign_progress(stream=None):
     return report
 
 
-def cmd_campaign(args):
+def _require_campaign_packages():
     try:
         import dask.distributed  # noqa: F401
         import pyarrow  # noqa: F401
     except ImportError as exc:
         raise CliError(f"campaign: needs dask[distributed] and pyarrow ({exc.name} is missing); "
                        "install them: pip install -e '.[campaign]'") from None
-    from diagrams.campaign import load_campaign
-    from diagrams.campaign_run import run_campaign
-    from diagrams.campaign_store import read_results
-    from diagrams.campaign_summary import outcome_table, write_summary
 
+
+def _check_campaign_options(args):
     if args.run is not None:
         extra = [flag for flag, on in (("--workers", args.workers), ("--scheduler", args.scheduler),
                                        ("--resume", args.resume)) if on]
@@ -179,34 +177,32 @@ def cmd_campaign(args):
                            "(one run, in this process); drop them")
     elif args.no_replay:
         raise CliError("--no-replay: applies with --run (a campaign writes no replays); drop it")
-    plan = load_campaign(args.file)
-    if args.run is not None:
-        run = plan.run(args.run)
-        shown = ", ".join(f"{k} = {v}" if isinstance(v, int) else f"{k} = {v:.6g}"
-                          for k, v in run.values.items())
-        print(f"baxter-nash campaign: run {run.index} of {plan.size}: {run.label}"
-              f"{', ' + shown if shown else ''}", flush=True)
-        out = f"outputs/campaign-run-{run.index}" if args.out is None else args.out
-        return _run_scenario(run.scenario, out, args.overwrite, args.no_replay)
-    out = "outputs/campaign" if args.out is None else args.out
-    where = f"the cluster at {args.scheduler}" if args.scheduler else \
-        f"{args.workers or os.cpu_count()} local workers"
-    print(f"baxter-nash campaign: {plan.size} runs ({len(plan.controllers)} controllers, "
-          f"{len(plan.points)} grid points, {plan.campaign.samples} samples) on {where}",
-          flush=True)
+
+
+def _campaign_one_run(plan, args):
+    run = plan.run(args.run)
+    shown = ", ".join(f"{k} = {v}" if isinstance(v, int) else f"{k} = {v:.6g}"
+                      for k, v in run.values.items())
+    print(f"baxter-nash campaign: run {run.index} of {plan.size}: {run.label}"
+          f"{', ' + shown if shown else ''}", flush=True)
+    out = f"outputs/campaign-run-{run.index}" if args.out is None else args.out
+    return _run_scenario(run.scenario, out, args.overwrite, args.no_replay)
+
+
+def _campaign_interrupted(exc, plan, out):
+    from diagrams.campaign_store import read_results
     try:
-        result = run_campaign(plan, out, args.resume, args.overwrite, args.workers,
-                              args.scheduler, progress=_campaign_progress())
-    except (KeyboardInterrupt, Interrupted) as exc:
-        try:
-            saved = len(read_results(out))
-        except Exception:
-            saved = 0
-        name = exc.args[0] if isinstance(exc, Interrupted) else "SIGINT"
-        print(f"\nbaxter-nash campaign: interrupted ({name}); {saved} of {plan.size} runs are "
-              f"saved in {out}; continue with --resume", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    write_summary(plan, result.rows, result, out, args.file)
+        saved = len(read_results(out))
+    except Exception:
+        saved = 0
+    name = exc.args[0] if isinstance(exc, Interrupted) else "SIGINT"
+    print(f"\nbaxter-nash campaign: interrupted ({name}); {saved} of {plan.size} runs are "
+          f"saved in {out}; continue with --resume", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def _campaign_report(plan, result, out):
+    from diagrams.campaign_summary import outcome_table
     for t in outcome_table(plan, result.rows):
         print(f"  {t['controller']}: {t['ok']} / {t['runs']} ok, {t['within']} within "
               f"{plan.campaign.tolerance_rad:g} rad, {t['unstable']} unstable, {t['limits']} "
@@ -218,6 +214,31 @@ def cmd_campaign(args):
               file=sys.stderr)
         return EXIT_NOT_FINE
     return EXIT_OK
+
+
+def cmd_campaign(args):
+    _require_campaign_packages()
+    from diagrams.campaign import load_campaign
+    from diagrams.campaign_run import run_campaign
+    from diagrams.campaign_summary import write_summary
+
+    _check_campaign_options(args)
+    plan = load_campaign(args.file)
+    if args.run is not None:
+        return _campaign_one_run(plan, args)
+    out = "outputs/campaign" if args.out is None else args.out
+    where = f"the cluster at {args.scheduler}" if args.scheduler else \
+        f"{args.workers or os.cpu_count()} local workers"
+    points = f"{len(plan.points)} grid point{'s' if len(plan.points) != 1 else ''}"
+    print(f"baxter-nash campaign: {plan.size} runs ({len(plan.controllers)} controllers, "
+          f"{points}, {plan.campaign.samples} samples) on {where}", flush=True)
+    try:
+        result = run_campaign(plan, out, args.resume, args.overwrite, args.workers,
+                              args.scheduler, progress=_campaign_progress())
+    except (KeyboardInterrupt, Interrupted) as exc:
+        return _campaign_interrupted(exc, plan, out)
+    write_summary(plan, result.rows, result, out, args.file)
+    return _campaign_report(plan, result, out)
 
 
 def cmd_stability(args):
@@ -314,29 +335,30 @@ def _scenario_options(p):
                    help="Nash gains: constant (coupled AREs) or K_i(t) (coupled DREs)")
 
 
-def build_parser():
-    ap = _Parser(
-        prog="baxter-nash",
-        description="Feedback Nash differential-game tracking control of Baxter's left arm "
-                    "(DSCC2020-23518) in Drake.")
-    ap.add_argument("--version", action="version", version=f"baxter-nash {_version()}")
-    sub = ap.add_subparsers(dest="command", required=True)
+def _output_options(p, default, kind="directory"):
+    p.add_argument("--out", default=default, help=f"output {kind}")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier baxter-nash output in --out" if kind == "directory"
+                   else "replace an existing report")
 
+
+def _add_run(sub):
     p = sub.add_parser("run", help="simulate the pick-and-place and write every output")
     _scenario_options(p)
-    p.add_argument("--out", default="outputs/pick_and_place", help="output directory")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an earlier baxter-nash output in --out")
+    _output_options(p, "outputs/pick_and_place")
     p.add_argument("--no-replay", action="store_true", help="skip the Meshcat replay")
     p.set_defaults(func=cmd_run)
 
+
+def _add_stability(sub):
     p = sub.add_parser("stability", help="linearised and Lyapunov stability report")
     _scenario_options(p)
-    p.add_argument("--out", default="stability.json", help="JSON report path")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing report")
+    _output_options(p, "stability.json", kind="file (JSON report)")
     p.add_argument("--no-margins", action="store_true", help="skip the model-error margins")
     p.set_defaults(func=cmd_stability)
 
+
+def _add_solve(sub):
     p = sub.add_parser("solve", help="the Nash gains, value matrices, eigenvalues and "
                                      "certificate of a game")
     p.add_argument("--preset", choices=["paper", "default"], help="a preset game (default paper)")
@@ -351,17 +373,19 @@ def build_parser():
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_solve)
 
+
+def _add_compare(sub):
     p = sub.add_parser("compare", help="run every listed controller on the same scenario "
                                        "(ideal arm, and the twin with a hardware section)")
     p.add_argument("--config", default="scenarios/compare.yaml",
                    help="comparison YAML: a scenario plus controllers: [...]")
-    p.add_argument("--out", default="outputs/compare", help="output directory")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an earlier baxter-nash output in --out")
+    _output_options(p, "outputs/compare")
     p.add_argument("--no-margins", action="store_true",
                    help="skip the model-error and delay margins")
     p.set_defaults(func=cmd_compare)
 
+
+def _add_campaign(sub):
     p = sub.add_parser("campaign", help="thousands of perturbed runs on Dask (a local "
                                         "cluster by default)")
     p.add_argument("file", help="campaign YAML: base, controllers, vary, samples, seed")
@@ -380,6 +404,16 @@ def build_parser():
     p.add_argument("--no-replay", action="store_true", help="with --run: skip the replay")
     p.set_defaults(func=cmd_campaign)
 
+
+def build_parser():
+    ap = _Parser(
+        prog="baxter-nash",
+        description="Feedback Nash differential-game tracking control of Baxter's left arm "
+                    "(DSCC2020-23518) in Drake.")
+    ap.add_argument("--version", action="version", version=f"baxter-nash {_version()}")
+    sub = ap.add_subparsers(dest="command", required=True)
+    for add in (_add_run, _add_stability, _add_solve, _add_compare, _add_campaign):
+        add(sub)
     p = sub.add_parser("info", help="summary of the arm model")
     p.set_defaults(func=cmd_info)
     return ap

@@ -163,9 +163,12 @@ def _failure(scenario, sim, exc):
 
 
 def _logged(loop, ctx):
+    """The logs' times and data; a forced final sample at an instant already logged (a
+    run stopped on a logging instant) is dropped."""
     logs = {name: lg.FindLog(ctx) for name, lg in loop.loggers.items()}
     t = logs["state"].sample_times()
-    return t, {name: log.data().T for name, log in logs.items()}
+    keep = np.concatenate([[True], np.diff(t) > 0]) if len(t) else np.zeros(0, dtype=bool)
+    return t[keep], {name: log.data().T[keep] for name, log in logs.items()}
 
 
 def run_loop(loop: ClosedLoop, progress=None):

@@ -7,9 +7,9 @@
 
 Each effect is one Drake system (ZeroOrderHold, DiscreteTimeDelay, InverseDynamics in
 gravity-compensation mode with an Adder, Saturation, FirstOrderLowPassFilter or its
-exact discretisation, RotaryEncoders, RandomSource, DiscreteDerivative), or one of this
-project's LeafSystems where Drake has none (JointFriction, Backlash), and each is added
-only when its field is on.
+exact discretisation, RotaryEncoders, RandomSource, DiscreteDerivative), or, where Drake
+has none, this project's JointFriction (a LeafSystem) and Backlash (a diagram of Drake
+primitives); each is added only when its field is on.
 """
 
 from __future__ import annotations

@@ -85,6 +85,9 @@ def test_two_workers_give_the_one_worker_table(campaign_file, one_worker, tmp_pa
     assert result.workers == 2 and result.ran == RUNS
     assert_same_table(result.rows, one_worker)
     assert all(r["status"] in ("ok", "limits", "unstable") for r in result.rows)
+    labels = load_campaign(campaign_file).labels
+    assert [r["controller"] for r in sorted(result.rows, key=lambda r: r["index"])] == \
+        [labels[k % 2] for k in range(RUNS)]
     assert (tmp_path / "out" / "results.parquet").exists()
     assert not (tmp_path / "out" / ".parts").exists()
 

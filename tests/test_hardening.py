@@ -299,8 +299,9 @@ def _metrics(path):
 
 
 def test_a_run_that_leaves_its_limits_or_diverges_is_stopped_and_reported(capsys, work):
-    heavy = write(work / "heavy.yaml", "controller: !Nash {preset: paper}\n"
-                  "plant: {mass_scale: 1.3, payload_kg: 1.0}\nduration: 24\n")
+    # (campaign scenarios/robustness.yaml, run 2: stopped on a logging instant, t = 1.45 s)
+    heavy = write(work / "heavy.yaml", "controller: !Nash {preset: paper}\nplant: {mass_scale: "
+                  "0.9743363759055554, payload_kg: 1.9098782416527218}\nseed: 355320592\n")
     # explicit Euler at 50 ms on the wrist's undamped-by-the-model joint friction
     blowup = write(work / "blowup.yaml", "duration: 3\nlog_period: 1.0\ncontroller_model: "
                    "{damping_scale: 0.0}\nsimulator_config: {integration_scheme: explicit_euler, "
@@ -313,6 +314,8 @@ def test_a_run_that_leaves_its_limits_or_diverges_is_stopped_and_reported(capsys
         s = m["status"]
         assert code == 3 and s["status"] == status, (code, s)
         assert m["simulated_time_s"] == pytest.approx(s["time_s"])   # logged up to the stop
+        t = np.load(out / "timeseries.npz")["t"]
+        assert np.all(np.diff(t) > 0) and t[-1] == pytest.approx(s["time_s"])
         assert s["joint"] in ("S0", "S1", "E0", "E1", "W0", "W1", "W2") and s["time_s"] < 24
         lines = err.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith(f"baxter-nash run: {status} at t =")

@@ -1,0 +1,34 @@
+#!/usr/bin/env python
+"""Campaign throughput with 1 and 2 local Dask workers, the parallel efficiency and the
+per-run overhead against bare simulate calls (diagrams.campaign_bench), as JSON.
+
+    .venv/bin/python scripts/bench_campaign.py [--runs 32] [--duration 4] [--out FILE]
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+from diagrams.campaign_bench import bench_campaign
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=32, help="runs per campaign (>= 2)")
+    ap.add_argument("--duration", type=float, default=4.0, help="simulated s per run")
+    ap.add_argument("--out", default="outputs/bench_campaign.json", help="JSON file")
+    args = ap.parse_args()
+    if args.runs < 2:
+        ap.error(f"--runs: {args.runs} is invalid; give at least 2")
+    if not args.duration > 0:
+        ap.error(f"--duration: {args.duration} is invalid; give a positive time")
+    result = bench_campaign(args.runs, args.duration)
+    text = json.dumps(result, indent=2)
+    print(text)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(text + "\n")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -67,6 +67,28 @@ def linearize_all(system, context, tol=1e-6):
     return lin.A()
 
 
+def taylor_all(system, context):
+    """FirstOrderTaylorApproximation's A over every continuous state, at any point."""
+    return FirstOrderTaylorApproximation(system, context,
+                                         input_port_index=InputPortSelection.kNoInput,
+                                         output_port_index=OutputPortSelection.kNoOutput).A()
+
+
+def feeding_states(A):
+    """The states that feed the dynamics: repeatedly drop every state whose column of A is
+    exactly zero (it changes no derivative, not even its own, e.g. the integral of a
+    controller whose integral gain is 0). A is then block-triangular, each dropped state
+    adds an eigenvalue 0 of its own, and the kept block has every other eigenvalue."""
+    keep = np.arange(A.shape[0])
+    while keep.size:
+        sub = A[np.ix_(keep, keep)]
+        inert = np.all(sub == 0.0, axis=0)
+        if not inert.any():
+            break
+        keep = keep[~inert]
+    return keep
+
+
 def taylor_error_dynamics(system, context, plant_state_idx, alpha):
     """FirstOrderTaylorApproximation at any (non-equilibrium) point, in error coordinates."""
     aff = FirstOrderTaylorApproximation(system, context,

@@ -73,16 +73,21 @@ def _plans(runs):
             for key in sorted({plan_inputs(r.scenario) for r in runs})}
 
 
-@contextlib.contextmanager
-def dask_client(workers=None, scheduler=None):
-    """A Dask client: of a new LocalCluster (`workers` processes, default one per core,
-    one thread each) or of the cluster at `scheduler` (an address or scheduler file)."""
-    from dask.distributed import Client, LocalCluster
+def check_cluster_options(workers, scheduler):
+    """ConfigError for a worker count out of range or given with a scheduler."""
     if scheduler and workers:
         raise ConfigError("--workers: applies to the local cluster; with --scheduler the "
                           "cluster's own workers run the campaign")
     if workers is not None and not 1 <= workers <= WORKERS_MAX:
         raise ConfigError(f"--workers: {workers} is invalid; give 1 to {WORKERS_MAX}")
+
+
+@contextlib.contextmanager
+def dask_client(workers=None, scheduler=None):
+    """A Dask client: of a new LocalCluster (`workers` processes, default one per core,
+    one thread each) or of the cluster at `scheduler` (an address or scheduler file)."""
+    from dask.distributed import Client, LocalCluster
+    check_cluster_options(workers, scheduler)
     if scheduler:
         kind = "scheduler_file" if os.path.isfile(scheduler) else "address"
         try:
@@ -158,6 +163,8 @@ def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers
     progress(done, total, failed, seconds_left); on_row(row) after each run is written.
     """
     runs = plan.runs()
+    if client is None:
+        check_cluster_options(workers, scheduler)
     directory = CampaignDirectory(out, dump_campaign(plan.campaign), resume, overwrite)
     start = time.perf_counter()
     with directory:

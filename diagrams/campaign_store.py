@@ -20,8 +20,8 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .output_dir import (MARKER, MARKER_SCHEMA, Lock, OutputError, is_ours, missing_parents,
-                         resolve_out)
+from .output_dir import (MARKER, MARKER_SCHEMA, OutputError, check_creatable, claim, is_ours,
+                         remove_created, resolve_out)
 
 RESULTS = "results.parquet"
 SESSIONS = "sessions.json"
@@ -135,7 +135,7 @@ class CampaignDirectory:
         if t.exists() and not t.is_dir():
             raise OutputError(f"--out: {t} exists and is not a directory; choose another path")
         if not t.exists() or not any(t.iterdir()):
-            return
+            return check_creatable(t, "--out")
         if not is_ours(t):
             raise OutputError(f"--out: {t} is not empty and was not written by baxter-nash; "
                               "choose another directory")
@@ -150,16 +150,7 @@ class CampaignDirectory:
                               "it or --overwrite to replace it")
 
     def __enter__(self):
-        missing = missing_parents(self.target)
-        for p in missing:
-            p.mkdir()
-            self.created.append(p)
-        self.lock = Lock(self.target)
-        try:
-            self.lock.acquire()
-        except OutputError:
-            self._remove_created()
-            raise
+        self.created, self.lock = claim(self.target, "--out")
         t = self.target
         if t.exists() and self.overwrite:
             for child in t.iterdir():
@@ -172,8 +163,9 @@ class CampaignDirectory:
         return self
 
     def _remove_created(self):
-        for p in reversed(self.created):
-            shutil.rmtree(p, ignore_errors=True)
+        if self.created and self.created[-1] == self.target:
+            shutil.rmtree(self.target, ignore_errors=True)
+        remove_created(self.created)
         self.created = []
 
     def keep(self):
@@ -181,10 +173,10 @@ class CampaignDirectory:
         self.created = []
 
     def __exit__(self, exc_type, exc, tb):
-        if self.created:              # nothing was run into it: leave no trace
-            self._remove_created()
         if self.lock is not None:
             self.lock.release()
+        if self.created:              # nothing was run into it: leave no trace
+            self._remove_created()
         return False
 
 

@@ -21,19 +21,35 @@ from .closed_loop import build_closed_loop
 from .controllers import Nash
 
 RESIDUAL_TOL = 1e-9
+EQUILIBRIUM_TOL = 1e-6     # as Drake's Linearize checks it
 
 
 class NoEquilibrium(RuntimeError):
     """No equilibrium near the guess, or one outside the joint limits (the message says)."""
 
 
-def _rest_residual(loop, ctx):
-    """(residual(u), unknowns at ctx): at rest (v = 0) the loop's derivatives but q' as a
-    function of u = [q; the controller's continuous states (integrators)]."""
-    n = loop.n
+def _inert_states(loop, ctx):
+    """The continuous states that feed nothing (lin.feeding_states), e.g. the integral of
+    Drake's InverseDynamicsController with ki = 0: they drift at a sagged posture, never
+    settle, and take no part in the equilibrium or its stability."""
+    A = lin.taylor_all(loop.diagram, ctx)
+    return np.setdiff1d(np.arange(A.shape[0]), lin.feeding_states(A))
+
+
+def _unknowns(loop, ctx):
+    """(plant state indices, the controller's continuous states that feed the loop)."""
     idx = lin.state_indices(loop.diagram, ctx, loop.plant)
     size = ctx.num_continuous_states()
-    others = np.setdiff1d(np.arange(size), idx)
+    return idx, np.setdiff1d(np.arange(size), np.concatenate([idx, _inert_states(loop, ctx)]))
+
+
+def _rest_residual(loop, ctx):
+    """(residual(u), unknowns at ctx): at rest (v = 0) the loop's derivatives but q' and
+    the inert states' as a function of u = [q; the controller's other continuous states
+    (integrators)]."""
+    n = loop.n
+    idx, others = _unknowns(loop, ctx)
+    size = ctx.num_continuous_states()
     q_idx, v_idx = idx[:n], idx[n:]
     keep = np.concatenate([v_idx, others])
 
@@ -87,22 +103,30 @@ def equilibrium_loop(scenario, q_des=None, q_guess=None):
     loop.plant.SetPositionsAndVelocities(loop.plant.GetMyMutableContextFromRoot(ctx),
                                          np.concatenate([q_des, np.zeros(loop.n)]))
     if scenario.exact_model:
-        return loop, ctx, np.concatenate([q_des, np.zeros(ctx.num_continuous_states()
-                                                           - 2 * loop.n)])
+        return loop, ctx, np.concatenate([q_des, np.zeros(_unknowns(loop, ctx)[1].size)])
     return loop, ctx, _solve_equilibrium(loop, ctx, q_des, q_guess)
 
 
 def linearized_loop(scenario, q_des=None, q_guess=None):
     """(A, verdict, u_eq): Drake's Linearize of the loop at its equilibrium, for the
-    paper's Nash law in the error coordinates of eqs. (2)-(3), for any other controller
-    over all the loop's continuous states (the verdict needs only the eigenvalues)."""
+    paper's Nash law in the error coordinates of eqs. (2)-(3); for any other controller
+    Drake's FirstOrderTaylorApproximation there, over the continuous states that feed the
+    dynamics (lin.feeding_states: an integral with zero gain, as in Drake's
+    InverseDynamicsController with ki = 0, feeds nothing, drifts at a sagged posture and
+    is left out), with the equilibrium checked on those states; the verdict needs only
+    the eigenvalues."""
     loop, ctx, u = equilibrium_loop(scenario, q_des, q_guess)
     if isinstance(scenario.controller, Nash) and ctx.num_continuous_states() == 2 * loop.n:
         idx = lin.state_indices(loop.diagram, ctx, loop.plant)
         A, _ = lin.linearize_error_dynamics(loop.diagram, ctx, idx,
                                             scenario.controller.alpha * np.eye(loop.n))
     else:
-        A = lin.linearize_all(loop.diagram, ctx)
+        A = lin.taylor_all(loop.diagram, ctx)
+        keep = lin.feeding_states(A)
+        drift = np.max(np.abs(loop.diagram.EvalTimeDerivatives(ctx).CopyToVector()[keep]))
+        if drift > EQUILIBRIUM_TOL:
+            raise NoEquilibrium(f"not at an equilibrium (derivatives up to {drift:.3g})")
+        A = A[np.ix_(keep, keep)]
     return A, lin.verdict(A), u
 
 
@@ -174,4 +198,6 @@ def margin(make, lo, hi, spacing, max_sag=None):
         if ok and max_sag is not None:
             ok = offset_from_home(q) <= max_sag
         return ok, q
+    if not evaluate(lo, None)[0]:
+        return lo, True, None          # not even the exact model: no margin at all
     return continuation.follow_branch(evaluate, lo, hi, spacing=spacing)

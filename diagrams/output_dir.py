@@ -92,6 +92,47 @@ class Lock:
             self.held = False
 
 
+def check_creatable(target, option):
+    """OutputError unless target's nearest existing ancestor is a writable directory."""
+    for parent in target.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputError(f"{option}: cannot create {target}: {parent} is a file")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise OutputError(f"{option}: {parent} is not writable; choose a writable "
+                                  "location")
+            return
+
+
+def remove_created(created):
+    """Remove directories made on the way (innermost first), leaving any a user filled."""
+    for p in reversed(created):
+        try:
+            p.rmdir()
+        except OSError:
+            pass
+
+
+def claim(target, option):
+    """Create target's missing parents and take its lock: (the parents created, the Lock);
+    on failure, remove what it created and raise OutputError."""
+    created = []
+    try:
+        for p in missing_parents(target):
+            p.mkdir()
+            created.append(p)
+    except OSError as exc:
+        remove_created(created)
+        raise OutputError(f"{option}: cannot create {exc.filename}: {exc.strerror}") from None
+    lock = Lock(target)
+    try:
+        lock.acquire()
+    except OutputError:
+        remove_created(created)
+        raise
+    return created, lock
+
+
 class StagedOutput:
     """Write into `stage`, then `commit()` moves it to `target`; `discard()` (also on any
     exception when used as a context manager) removes everything this created.
@@ -124,31 +165,10 @@ class StagedOutput:
                                   "outputs, so choose another directory")
         if self.kind == "file" and t.exists() and not self.overwrite:
             raise OutputError(f"{self.option}: {t} exists; pass --overwrite to replace it")
-        for parent in t.parents:
-            if parent.exists():
-                if not parent.is_dir():
-                    raise OutputError(f"{self.option}: cannot create {t}: {parent} is a file")
-                if not os.access(parent, os.W_OK | os.X_OK):
-                    raise OutputError(f"{self.option}: {parent} is not writable; choose a "
-                                      "writable location")
-                break
+        check_creatable(t, self.option)
 
     def __enter__(self):
-        missing = missing_parents(self.target)
-        try:
-            for p in missing:
-                p.mkdir()
-                self.created_parents.append(p)
-        except OSError as exc:
-            self.discard()
-            raise OutputError(f"{self.option}: cannot create {exc.filename}: "
-                              f"{exc.strerror}") from None
-        self.lock = Lock(self.target)
-        try:
-            self.lock.acquire()
-        except OutputError:
-            self.discard()
-            raise
+        self.created_parents, self.lock = claim(self.target, self.option)
         prefix = f".{self.target.name}.partial-"
         if self.kind == "directory":
             self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=self.target.parent))
@@ -185,11 +205,7 @@ class StagedOutput:
             self.stage = None
         if self.lock is not None:
             self.lock.release()
-        for p in reversed(self.created_parents):
-            try:
-                p.rmdir()
-            except OSError:
-                pass
+        remove_created(self.created_parents)
         self.created_parents = []
 
     def __exit__(self, exc_type, exc, tb):

@@ -42,3 +42,14 @@ def write_outputs(result, out_dir, replay=False):
         paths.append(_writing("replay.html",
                               lambda: finish_replay(result.loop, result, out / "replay.html")))
     return paths
+
+
+def write_json(data, path):
+    """Print `data` as JSON and write it to path (its parents made); returns the text."""
+    text = json.dumps(data, indent=2)
+    print(text)
+    target = Path(path)
+    _writing(str(target), lambda: target.parent.mkdir(parents=True, exist_ok=True))
+    _writing(str(target), lambda: target.write_text(text + "\n"))
+    print(f"wrote {target}")
+    return text

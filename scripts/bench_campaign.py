@@ -6,10 +6,9 @@ per-run overhead against bare simulate calls (diagrams.campaign_bench), as JSON.
 """
 
 import argparse
-import json
-from pathlib import Path
 
 from diagrams.campaign_bench import bench_campaign
+from diagrams.outputs import write_json
 
 
 def main():
@@ -23,11 +22,7 @@ def main():
     if not args.duration > 0:
         ap.error(f"--duration: {args.duration} is invalid; give a positive time")
     result = bench_campaign(args.runs, args.duration)
-    text = json.dumps(result, indent=2)
-    print(text)
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(text + "\n")
-    print(f"wrote {args.out}")
+    write_json(result, args.out)
 
 
 if __name__ == "__main__":

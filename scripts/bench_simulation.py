@@ -6,12 +6,12 @@ repetitions, the ratios, the controller step, the build and the start-up time, a
 """
 
 import argparse
-import json
 import warnings
 
 from analysis import IndefiniteWeightWarning
 from diagrams import load_scenario
 from diagrams.controllers import Nash
+from diagrams.outputs import write_json
 from diagrams.performance import benchmark
 from diagrams.scenario import Scenario
 
@@ -27,12 +27,7 @@ def main():
     warnings.simplefilter("ignore", IndefiniteWeightWarning)
     ideal = Scenario(controller=Nash(preset="paper"))
     result = benchmark(ideal, load_scenario(args.twin), args.repetitions)
-    text = json.dumps(result, indent=2)
-    print(text)
-    from pathlib import Path
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(text + "\n")
-    print(f"wrote {args.out}")
+    write_json(result, args.out)
 
 
 if __name__ == "__main__":

@@ -129,7 +129,7 @@ def test_bad_controller_specs_are_refused_naming_the_field(tmp_path, text, match
 
 def test_compare_writes_its_table_figures_and_margins(tmp_path, capsys):
     f = tmp_path / "cmp.yaml"
-    f.write_text("duration: 6.0\ntrajectory_duration: 6.0\n"
+    f.write_text("duration: 9.0\ntrajectory_duration: 9.0\n"
                  "controllers:\n  - !Nash {preset: paper}\n"
                  "  - !InverseDynamicsPD\n    matched: {preset: paper}\n"
                  "hardware: {control_rate_hz: 1000.0, saturation: true}\n"
@@ -157,3 +157,36 @@ def test_compare_writes_its_table_figures_and_margins(tmp_path, capsys):
     assert m["delay_margin_s"] == pytest.approx(min(np.arctan2(kd * w, kp) / w), rel=1e-9)
     assert m["mass_scale_max"] == pytest.approx(1.286, abs=2e-3)
     assert m["payload_kg_max_within_sag"] == pytest.approx(0.0142, abs=5e-4)
+
+
+def test_drakes_idc_linearises_to_the_nash_design_once_its_unused_integral_is_left_out():
+    """InverseDynamicsController carries an integral state even with ki = 0; it feeds
+    nothing (a zero column of A), so Drake's Linearize of the matched IDC loop, without
+    it, has exactly the Nash design's eigenvalues."""
+    import dataclasses
+    from analysis import linearization as lin
+    from diagrams import equilibrium as eq
+    from diagrams.controllers import InverseDynamicsPD, Nash
+    from diagrams.scenario import Scenario
+    nash = Scenario(controller=Nash(preset="paper"))
+    idc = dataclasses.replace(nash, controller=InverseDynamicsPD(matched=Nash(preset="paper")))
+    loop, ctx, _ = eq.equilibrium_loop(idc)
+    full = lin.linearize_all(loop.diagram, ctx)
+    assert full.shape == (21, 21) and lin.feeding_states(full).size == 14
+    A_idc, verdict, _ = eq.linearized_loop(idc)
+    A_nash, _, _ = eq.linearized_loop(nash)
+    assert verdict.stable
+    assert lin.eigenvalue_distance(A_idc, A_nash) < 1e-10
+    assert np.count_nonzero(np.abs(np.linalg.eigvals(full)) < 1e-12) == 7
+
+
+def test_drakes_idc_has_the_nash_designs_mass_margin():
+    """Followed on the sagging branch (its unused integral drifting there), the matched
+    IDC loop loses stability at the same true-arm mass as the Nash loop."""
+    from diagrams import equilibrium as eq
+    nash = Scenario(controller=Nash(preset="paper"))
+    idc = dataclasses.replace(nash, controller=InverseDynamicsPD(matched=Nash(preset="paper")))
+    limits = [eq.margin(lambda v, s=s: eq.with_plant(s, mass_scale=v), 1.0, 64.0, "geometric")
+              for s in (nash, idc)]
+    assert limits[0][1] and limits[1][1]
+    assert limits[1][0] == pytest.approx(limits[0][0], rel=1e-6)

@@ -54,7 +54,7 @@ def test_zero_order_hold_converges_at_first_order():
     damps itself within 0.86 ms (M/d), so with damping the first-order regime starts
     only below that period (the README's table shows the damped arm at 1 kHz)."""
     undamped = ArmModel(damping_scale=0.0)
-    base = Scenario(duration=3.0, trajectory_duration=3.0, plant=undamped,
+    base = Scenario(duration=3.0, trajectory_duration=9.0, plant=undamped,
                     controller_model=undamped)
     ref = diagrams.simulate(base)
     errs = []

@@ -11,9 +11,9 @@ import numpy as np  # noqa: E402
 from .figures import _joint_panels, _save  # noqa: E402
 from .metrics import applied_torque  # noqa: E402
 
-BAR_COLUMNS = (("tracking_error_rms_rad", "RMS error after 5 s [rad]"),
-               ("final_error_max_rad", "final error [rad]"),
-               ("peak_torque_nm", "peak torque [N m]"))
+BAR_COLUMNS = (("tracking_error_rms_rad", "RMS error after 5 s [rad]", "log"),
+               ("final_error_max_rad", "final error [rad]", "log"),
+               ("peak_torque_nm", "peak torque [N m]", "linear"))
 
 
 def _overlay(path, title, ylabel, names, runs, world, series):
@@ -33,14 +33,14 @@ def _bars(path, rows, names, worlds):
     fig, axes = plt.subplots(1, len(BAR_COLUMNS), figsize=(4.5 * len(BAR_COLUMNS), 4.5))
     x = np.arange(len(names))
     width = 0.8 / len(worlds)
-    for ax, (column, title) in zip(axes, BAR_COLUMNS):
+    for ax, (column, title, scale) in zip(axes, BAR_COLUMNS):
         for j, world in enumerate(worlds):
             values = [next((r[column] for r in rows if r["controller"] == n and r["world"] == world),
                            None) for n in names]
             ax.bar(x + j * width, [np.nan if v is None else v for v in values], width, label=world)
         ax.set_xticks(x + 0.4 - width / 2)
         ax.set_xticklabels(names, rotation=35, ha="right", fontsize=7)
-        ax.set_yscale("log")
+        ax.set_yscale(scale)
         ax.set_title(title)
         ax.grid(alpha=0.3, axis="y")
     axes[0].legend(loc="best")

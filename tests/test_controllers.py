@@ -190,3 +190,19 @@ def test_drakes_idc_has_the_nash_designs_mass_margin():
               for s in (nash, idc)]
     assert limits[0][1] and limits[1][1]
     assert limits[1][0] == pytest.approx(limits[0][0], rel=1e-6)
+
+
+def test_a_stiff_nash_integral_tracks_within_the_sdk_tolerance_on_the_twin():
+    """The goal on the twin (every joint's RMS error along the pick-and-place within
+    Baxter's 0.5 deg): the stiff NashIntegral of scenarios/compare.yaml reaches it, with a
+    certified augmented game and a delay margin above the twin's 5 ms loop delay."""
+    cmp = compare.load_comparison("scenarios/compare.yaml")
+    stiff = cmp.controllers[cmp.names().index("NashIntegral (stiff)")]
+    game, sol = stiff.solve()
+    assert an.certify_nash(game, sol).ok
+    run = diagrams.simulate(dataclasses.replace(cmp.base(), controller=stiff))
+    rms = run.metrics["tracking_error_rms_after_settling_rad"]
+    assert run.status.ok and max(rms.values()) < integral_design.SDK_TOLERANCE_RAD, rms
+    design = run.loop.controller.design
+    from analysis import sampled
+    assert sampled.continuous_delay_margin(design.A, design.B, design.K) > 0.005

@@ -248,6 +248,9 @@ def test_options_that_do_not_apply_are_refused(capsys, work):
         (["solve", "--preset", "default", "--game", game], "do not apply with --game"),
         (["run", "--config", idpd, "--players", "2"], "apply to the Nash controller"),
         (["stability", "--config", idpd, "--horizon", "finite"], "apply to the Nash"),
+        (["run", "--config", write(work / "ni.yaml", "controller: !NashIntegral {game: "
+                                   "{latency_compensation: true}}\n")],
+         "controller.game.latency_compensation: True is invalid"),
         (["campaign", campaign, "--no-replay"], "--no-replay: applies with --run"),
         (["campaign", campaign, "--run", "0", "--workers", "2"], "--workers"),
         (["campaign", campaign, "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],

@@ -31,6 +31,15 @@ def check_number(name, value, low=None, high=None, low_open=True, integer=False)
         _fail(name, value, f"it must be at most {high:g}")
 
 
+def refuse_latency_compensation(game, prefix, who):
+    """ConfigError when a controller that only borrows a Nash game's weights is asked for
+    the Nash law's latency compensation, which it does not have."""
+    if game.latency_compensation:
+        _fail(f"{prefix}.latency_compensation", True,
+              f"{who} uses only the game's weights and has no latency compensation; "
+              "write false (or use !Nash {latency_compensation: true})")
+
+
 @dataclass
 class GameWeights:
     """Two-player weights in the paper's block form (15), replacing the preset's.

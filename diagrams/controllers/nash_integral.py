@@ -16,7 +16,7 @@ from systems import ErrorIntegrator
 from ..yaml_schema import ConfigError
 from .base import ControllerOutputs, GameSetup, LinearDesign, initial_error
 from .feedback import add_computed_torque, add_players, add_tracking_error
-from .nash import Nash, check_number
+from .nash import Nash, check_number, refuse_latency_compensation
 
 _SOLVED = {}
 
@@ -42,6 +42,7 @@ class NashIntegral:
 
     def validate(self, prefix="controller"):
         self.game.validate(f"{prefix}.game")
+        refuse_latency_compensation(self.game, f"{prefix}.game", "NashIntegral")
         if self.game.horizon != "infinite":
             raise ConfigError(f"{prefix}.game.horizon: {self.game.horizon!r} is invalid; "
                               "NashIntegral is an infinite-horizon design")

@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 from analysis import team
 
 from .feedback import add_game_controller
-from .nash import Nash
+from .nash import Nash, refuse_latency_compensation
 
 _SOLVED = {}
 
@@ -21,6 +21,7 @@ class TeamLQR:
 
     def validate(self, prefix="controller"):
         self.game.validate(f"{prefix}.game")
+        refuse_latency_compensation(self.game, f"{prefix}.game", "TeamLQR")
         if self.game.horizon != "infinite":
             from ..yaml_schema import ConfigError
             raise ConfigError(f"{prefix}.game.horizon: {self.game.horizon!r} is invalid; the "

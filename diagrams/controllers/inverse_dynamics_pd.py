@@ -10,7 +10,7 @@ from pydrake.systems.primitives import Demultiplexer
 
 from ..yaml_schema import ConfigError
 from .base import ControllerOutputs, pd_design
-from .nash import Nash, check_number, refuse_latency_compensation
+from .nash import Nash, check_number, validate_borrowed_game
 
 
 def check_gains(name, values, n, allow_zero=True):
@@ -40,8 +40,7 @@ class InverseDynamicsPD:
             if self.kp is not None or self.kd is not None:
                 raise ConfigError(f"{prefix}.matched: give either matched or kp and kd, not "
                                   "both")
-            self.matched.validate(f"{prefix}.matched")
-            refuse_latency_compensation(self.matched, f"{prefix}.matched", "InverseDynamicsPD")
+            validate_borrowed_game(self.matched, f"{prefix}.matched", "InverseDynamicsPD")
             return self
         if self.kp is None and self.kd is None:
             raise ConfigError(f"{prefix}: InverseDynamicsPD needs kp and kd (per joint), or "

@@ -31,13 +31,17 @@ def check_number(name, value, low=None, high=None, low_open=True, integer=False)
         _fail(name, value, f"it must be at most {high:g}")
 
 
-def refuse_latency_compensation(game, prefix, who):
-    """ConfigError when a controller that only borrows a Nash game's weights is asked for
-    the Nash law's latency compensation, which it does not have."""
+def validate_borrowed_game(game, prefix, who, infinite_only=False):
+    """Validate a Nash game whose weights another controller borrows: ConfigError when it
+    asks for the Nash law's latency compensation, which `who` does not have, or (with
+    infinite_only) for a finite horizon `who` cannot design for."""
+    game.validate(prefix)
     if game.latency_compensation:
         _fail(f"{prefix}.latency_compensation", True,
               f"{who} uses only the game's weights and has no latency compensation; "
               "write false (or use !Nash {latency_compensation: true})")
+    if infinite_only and game.horizon != "infinite":
+        _fail(f"{prefix}.horizon", game.horizon, f"{who} is an infinite-horizon design")
 
 
 @dataclass

@@ -16,7 +16,7 @@ from systems import ErrorIntegrator
 from ..yaml_schema import ConfigError
 from .base import ControllerOutputs, GameSetup, LinearDesign, initial_error
 from .feedback import add_computed_torque, add_players, add_tracking_error
-from .nash import Nash, check_number, refuse_latency_compensation
+from .nash import Nash, check_number, validate_borrowed_game
 
 _SOLVED = {}
 
@@ -41,11 +41,7 @@ class NashIntegral:
     cancel_damping: bool = True
 
     def validate(self, prefix="controller"):
-        self.game.validate(f"{prefix}.game")
-        refuse_latency_compensation(self.game, f"{prefix}.game", "NashIntegral")
-        if self.game.horizon != "infinite":
-            raise ConfigError(f"{prefix}.game.horizon: {self.game.horizon!r} is invalid; "
-                              "NashIntegral is an infinite-horizon design")
+        validate_borrowed_game(self.game, f"{prefix}.game", "NashIntegral", infinite_only=True)
         players = self.game.n_players
         if self.integral_weights and len(self.integral_weights) != players:
             raise ConfigError(f"{prefix}.integral_weights: {self.integral_weights!r} is invalid; "

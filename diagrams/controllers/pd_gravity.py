@@ -13,7 +13,7 @@ import models
 from ..yaml_schema import ConfigError
 from .base import ControllerOutputs, pd_design
 from .inverse_dynamics_pd import check_gains
-from .nash import Nash, refuse_latency_compensation
+from .nash import Nash, validate_borrowed_game
 
 # Rethink's baxter_examples cfg/JointSpringsExample.cfg (../shared/reference).
 RETHINK_STIFFNESS = (10.0, 15.0, 5.0, 5.0, 3.0, 2.0, 1.5)     # N m / rad
@@ -47,8 +47,7 @@ class PDGravity:
             raise ConfigError(f"{prefix}.kp: gains {self.gains!r} sets them; write gains: given "
                               "to give kp and kd")
         if self.gains == "matched":
-            self.matched.validate(f"{prefix}.matched")
-            refuse_latency_compensation(self.matched, f"{prefix}.matched", "PDGravity")
+            validate_borrowed_game(self.matched, f"{prefix}.matched", "PDGravity")
         return self
 
     def joint_gains(self, model, duration=24.0):

@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 from analysis import team
 
 from .feedback import add_game_controller
-from .nash import Nash, refuse_latency_compensation
+from .nash import Nash, validate_borrowed_game
 
 _SOLVED = {}
 
@@ -20,12 +20,7 @@ class TeamLQR:
     game: Nash = field(default_factory=Nash)
 
     def validate(self, prefix="controller"):
-        self.game.validate(f"{prefix}.game")
-        refuse_latency_compensation(self.game, f"{prefix}.game", "TeamLQR")
-        if self.game.horizon != "infinite":
-            from ..yaml_schema import ConfigError
-            raise ConfigError(f"{prefix}.game.horizon: {self.game.horizon!r} is invalid; the "
-                              "team LQR is an infinite-horizon design")
+        validate_borrowed_game(self.game, f"{prefix}.game", "the team LQR", infinite_only=True)
         return self
 
     def solve(self, duration=None):

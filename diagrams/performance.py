@@ -25,7 +25,7 @@ from pydrake.systems.primitives import (Adder, Demultiplexer, LogVectorOutput, M
 
 from .closed_loop import build_closed_loop, initial_state, scenario_plan
 from .controllers import Nash
-from .simulate import make_simulator
+from .simulate import RunStatus, limits_monitor, make_simulator
 from .world import add_welded_world, arm_plant
 
 
@@ -40,13 +40,16 @@ class Loop:
     torque: object            # the controller's torque output port (of the diagram)
     scenario: object
     closed_loop: object = None
+    monitored: bool = False   # with run's limits monitor (called after every step)
 
 
-def nash_loop(scenario, log=True):
-    """The project's closed loop, as `run` builds it (log=False: without loggers)."""
+def nash_loop(scenario, log=True, monitored=False):
+    """The project's closed loop, as `run` builds it (log=False: without loggers;
+    monitored: simulated as `run` does, with the monitor that stops a run leaving its
+    limits)."""
     loop = build_closed_loop(scenario, log=log)
     return Loop(loop.diagram, loop.plant, loop.arm, loop.x0,
-                loop.diagram.GetOutputPort("torque"), scenario, loop)
+                loop.diagram.GetOutputPort("torque"), scenario, loop, monitored)
 
 
 def _matched_gains(scenario):
@@ -116,7 +119,10 @@ def cpp_loop(scenario, log=True):
 
 def _simulator(loop):
     if loop.closed_loop is not None:
-        return make_simulator(loop.closed_loop)
+        sim = make_simulator(loop.closed_loop)
+        if loop.monitored:
+            sim.set_monitor(limits_monitor(loop.closed_loop, RunStatus()))
+        return sim
     sim = Simulator(loop.diagram)
     ApplySimulatorConfig(loop.scenario.simulator_config, sim)
     ctx = loop.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
@@ -216,7 +222,9 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True):
     loops = {"ideal_nash_logged": nash_loop(ideal), "ideal_cpp_logged": cpp_loop(ideal),
              "ideal_nash_unlogged": nash_loop(ideal, log=False),
              "ideal_cpp_unlogged": cpp_loop(ideal, log=False),
-             "twin_nash_logged": nash_loop(twin), "twin_cpp_logged": cpp_loop(twin)}
+             "twin_nash_logged": nash_loop(twin), "twin_cpp_logged": cpp_loop(twin),
+             "ideal_nash_run": nash_loop(ideal, monitored=True),
+             "twin_nash_run": nash_loop(twin, monitored=True)}
     walls, evaluations = interleaved(loops, repetitions)
     timings = summary(walls, ideal.duration)
     for name, evals in evaluations.items():
@@ -224,6 +232,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True):
         if evals:
             timings[name]["us_per_evaluation"] = 1e6 * timings[name]["min_s"] / evals
     twin_rtf = twin.duration / timings["twin_nash_logged"]["min_s"]
+    twin_run_rtf = twin.duration / timings["twin_nash_run"]["min_s"]
     ratios = {f"{kind}_{log}": timings[f"{kind}_cpp_{log}"]["min_s"]
               / timings[f"{kind}_nash_{log}"]["min_s"]
               for kind, log in (("ideal", "logged"), ("ideal", "unlogged"), ("twin", "logged"))}
@@ -231,6 +240,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True):
         "timings": timings,
         "rtf_ratio_nash_over_cpp": ratios,
         "twin_real_time_factor": twin_rtf,
+        "twin_real_time_factor_as_run": twin_run_rtf,
         "controller_step_us": {"nash": controller_step_us(loops["ideal_nash_unlogged"],
                                                           step_samples),
                                "cpp": controller_step_us(loops["ideal_cpp_unlogged"],

@@ -109,31 +109,40 @@ def make_simulator(loop: ClosedLoop, x0=None):
     return sim
 
 
-def _monitor(loop, status):
-    """A Simulator monitor that ends the run when the arm leaves its limits or diverges."""
+def limits_monitor(loop, status):
+    """A Simulator monitor that ends the run when the arm leaves its limits or diverges.
+
+    Called after every step (24,000 times in a 1 kHz run), so the usual case is one fused
+    comparison of the state against its bounds (a NaN fails it too); only a state out of
+    bounds is examined joint by joint."""
     lim = loop.limits
     lower, upper = lim["lower"] - LIMIT_MARGIN_RAD, lim["upper"] + LIMIT_MARGIN_RAD
     speed = DIVERGED_SPEED * lim["velocity"]
-    n = loop.n
+    low, high = np.concatenate([lower, -speed]), np.concatenate([upper, speed])
+    n, plant, arm = loop.n, loop.plant, loop.arm
     names = models.ARM.short_names
+    keep_going = EventStatus.DidNothing()
 
-    def monitor(root):
-        x = loop.plant.GetPositionsAndVelocities(loop.plant.GetMyContextFromRoot(root), loop.arm)
+    def stop(root, x):
         q, v = x[:n], x[n:]
-        if not np.all(np.isfinite(x)) or np.any(np.abs(v) > speed):
-            k = int(np.argmax(~np.isfinite(v) | (np.abs(v) > speed)))
+        fast = ~np.isfinite(v) | (np.abs(v) > speed)
+        if not np.all(np.isfinite(q)) or np.any(fast):
+            k = int(np.argmax(fast | ~np.isfinite(q)))
             status.__init__("diverged", float(root.get_time()), names[k],
                             f"joint speed {v[k]:.3g} rad/s, over {DIVERGED_SPEED:g} times "
                             "its limit")
-            return EventStatus.ReachedTermination(None, status.detail)
-        out = (q < lower) | (q > upper)
-        if np.any(out):
-            k = int(np.argmax(out))
+        else:
+            k = int(np.argmax((q < lower) | (q > upper)))
             status.__init__("left_joint_limits", float(root.get_time()), names[k],
                             f"{names[k]} at {q[k]:.4f} rad, limits [{lim['lower'][k]:.4f}, "
                             f"{lim['upper'][k]:.4f}]")
-            return EventStatus.ReachedTermination(None, status.detail)
-        return EventStatus.DidNothing()
+        return EventStatus.ReachedTermination(None, status.detail)
+
+    def monitor(root):
+        x = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(root), arm)
+        if (x >= low).all() and (x <= high).all():
+            return keep_going
+        return stop(root, x)
     return monitor
 
 
@@ -176,7 +185,7 @@ def run_loop(loop: ClosedLoop, progress=None):
     not yet computed, see diagrams.metrics)."""
     sim = make_simulator(loop)
     status = RunStatus()
-    sim.set_monitor(_monitor(loop, status))
+    sim.set_monitor(limits_monitor(loop, status))
     if loop.visualization is not None:
         from .replay import start_recording
         start_recording(loop.visualization)

@@ -88,6 +88,46 @@ def sensitivity_scenarios(twin):
     return out
 
 
+def prototype_scenarios(twin):
+    """{label: scenario}: issue 10's prototype cases, the paper's gains at 1 kHz with the
+    robot adding gravity compensation (from the true arm, or from the nominal model), and
+    only the latency of the twin's other effects."""
+    from .controllers import Nash
+
+    def case(latency, plant=ArmModel(), gravity_model="calibrated"):
+        hw = Hardware(control_rate_hz=twin.hardware.control_rate_hz,
+                      command_latency_s=latency, gravity_model=gravity_model)
+        return dataclasses.replace(twin, controller=Nash(preset="paper"), hardware=hw,
+                                   plant=plant, controller_model=ArmModel())
+    heavy = ArmModel(mass_scale=1.1, payload_kg=0.3)
+    lag = twin.hardware.command_latency_s
+    return {"exact model, 1 kHz hold, no delay": case(0.0),
+            f"exact model, {1e3 * lag:g} ms delay": case(lag),
+            f"mass x1.05, compensation from the true arm, {1e3 * lag:g} ms":
+                case(lag, ArmModel(mass_scale=1.05)),
+            f"mass x1.1 + 0.3 kg, compensation from the true arm, {1e3 * lag:g} ms":
+                case(lag, heavy),
+            f"mass x1.1 + 0.3 kg, compensation from the nominal model, {1e3 * lag:g} ms":
+                case(lag, heavy, "nominal")}
+
+
+def prototype_row(label, scenario, window=(5.0, 20.0)):
+    """The prototype's figures: max error, RMS over `window`, final error (worst joint)."""
+    run = simulate(scenario)
+    e = np.abs(run.e1)
+    inside = (run.t >= window[0]) & (run.t <= window[1])
+    return dict(case=label, max_rad=float(e.max()),
+                rms_rad=float(np.sqrt(np.mean(run.e1[inside] ** 2, axis=0)).max()),
+                final_rad=float(e[-1].max()), status=run.status.status)
+
+
+def prototype_markdown(rows):
+    lines = ["| case | max / RMS 5-20 s / final (rad, worst joint) |", "|---|---|"]
+    lines += [f"| {r['case']} | {r['max_rad']:.2g} / {r['rms_rad']:.2g} / {r['final_rad']:.2g} |"
+              for r in rows]
+    return "\n".join(lines)
+
+
 def measure(scenario):
     """The table's figures of one run."""
     run = simulate(scenario)

@@ -237,3 +237,16 @@ def test_where_drake_cannot_linearise_the_twin_the_reason_is_given():
     twin = diagrams.load_scenario("scenarios/baxter_twin.yaml")
     assert ss.why_not(twin) is None
     assert len(ss.smooth_part(twin)[1]) == 3
+
+
+def test_the_robots_own_compensation_decides_whether_a_heavier_arm_sags():
+    """Issue 10's prototype finding: with the robot's gravity compensation calibrated on the
+    true arm a 10 % heavier arm with 0.3 kg tracks within a band; from the nominal model
+    the paper's soft gains let it sag by over a radian."""
+    from diagrams import twin_effects as te
+    cases = list(te.prototype_scenarios(diagrams.load_scenario("scenarios/baxter_twin.yaml"))
+                 .items())
+    calibrated, nominal = (te.prototype_row(label, s) for label, s in cases[-2:])
+    assert "true arm" in calibrated["case"] and "nominal" in nominal["case"]
+    assert calibrated["rms_rad"] < 0.1 and calibrated["final_rad"] < 0.05
+    assert nominal["rms_rad"] > 1.0 and nominal["final_rad"] > 1.0

@@ -15,7 +15,7 @@ from analysis import sampled
 
 from . import equilibrium as eq
 from .controllers import Controller, InverseDynamicsPD, Nash, NashIntegral, PDGravity, TeamLQR
-from .scenario import Scenario, default_plant_config
+from .scenario import ArmModel, Scenario, as_welded
 from .simulate import ideal_of, simulate
 from .yaml_schema import ConfigError, load_typed, read_text
 
@@ -115,10 +115,10 @@ def margins_of(controller, scenario, delay=True):
     """The model-error margins of a linear-feedback controller on the ideal arm: the
     largest mass scale and payload kept stable, the largest keeping the held posture
     within SAG_RAD, and its design's delay margin (analysis.sampled)."""
-    exact = dataclasses.replace(ideal_of(scenario), controller=controller, hardware=None,
-                                plant=type(scenario.plant)(),
-                                controller_model=type(scenario.plant)(),
-                                plant_config=default_plant_config())
+    welded = as_welded(scenario)
+    exact_arm = ArmModel(with_gripper=welded.controller_model.with_gripper)
+    exact = dataclasses.replace(welded, controller=controller, plant=exact_arm,
+                                controller_model=exact_arm)
     mass = lambda v: eq.with_plant(exact, mass_scale=v)       # noqa: E731
     payload = lambda m: eq.with_plant(exact, payload_kg=m)    # noqa: E731
     out = {}

@@ -160,11 +160,27 @@ def stable_at(scenario, q_guess=None):
         return False, None
 
 
+def just_beyond(value):
+    """A model error a little past the end of a branch, where its failure is described."""
+    return value * 1.01 + 1e-3
+
+
 def failure_reason(scenario, q_guess):
     try:
         return linearized_loop(scenario, q_guess=q_guess)[1].text()
     except NoEquilibrium as exc:
         return str(exc)
+
+
+BRANCH_STEP_RAD = 0.3      # rad; the held posture moves at most this much in one accepted step
+
+
+def _posture_move(old, new):
+    n = models.ARM.n_joints
+    return float(np.max(np.abs(np.asarray(new)[:n] - np.asarray(old)[:n])))
+
+
+_NO_JUMPS = dict(distance=_posture_move, max_move=BRANCH_STEP_RAD)
 
 
 def branch_point(make, nominal, value, A_cl):
@@ -180,10 +196,10 @@ def branch_point(make, nominal, value, A_cl):
             return False, None
     spacing = "linear" if nominal == 0.0 else "geometric"
     reached, bracketed, q = continuation.follow_branch(found, nominal, value, spacing=spacing,
-                                                       steps=8)
+                                                       steps=8, **_NO_JUMPS)
     if bracketed:
         return dict(stable=False, note=f"the branch ends at {reached:.4g}: "
-                                       + failure_reason(make(value), q))
+                                       + failure_reason(make(just_beyond(reached)), q))
     A_m, v_m, u_m = linearized_loop(make(float(value)), q_guess=q)
     return dict(stable=v_m.stable, spectral_abscissa=v_m.spectral_abscissa,
                 eigenvalue_shift=lin.eigenvalue_distance(A_m, A_cl),
@@ -200,4 +216,4 @@ def margin(make, lo, hi, spacing, max_sag=None):
         return ok, q
     if not evaluate(lo, None)[0]:
         return lo, True, None          # not even the exact model: no margin at all
-    return continuation.follow_branch(evaluate, lo, hi, spacing=spacing)
+    return continuation.follow_branch(evaluate, lo, hi, spacing=spacing, **_NO_JUMPS)

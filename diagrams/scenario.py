@@ -90,6 +90,18 @@ def default_plant_config():
                                 use_sampled_output_ports=False)
 
 
+def as_welded(scenario):
+    """The scenario's linearisable counterpart, on a continuous plant and without the
+    hardware slot: a contact world becomes the welded world whose arm carries the gripper
+    as one rigid body (fingers on the block, as the controller's model has it)."""
+    if scenario.world != "contact":
+        return dataclasses.replace(scenario, hardware=None, plant_config=default_plant_config())
+    return dataclasses.replace(
+        scenario, world="welded", hardware=None, plant_config=default_plant_config(),
+        plant=dataclasses.replace(scenario.plant, with_gripper=True),
+        controller_model=dataclasses.replace(scenario.controller_model, with_gripper=True))
+
+
 @dataclass
 class Scenario:
     """The pick-and-place run. See README and scenarios/example.yaml for every field."""

@@ -226,10 +226,12 @@ def simulate(scenario: Scenario, meshcat=None, progress=None, plan=None):
 
 def ideal_of(scenario: Scenario):
     """The same scenario and seed on the ideal arm: no hardware slot, the simulated arm
-    equal to the controller's model, a continuous plant (the paper's "simulated")."""
+    equal to the controller's model, a continuous plant (the paper's "simulated"); the
+    contact world keeps its discrete plant, which its contact needs."""
     from .scenario import default_plant_config
+    config = scenario.plant_config if scenario.world == "contact" else default_plant_config()
     return dataclasses.replace(scenario, hardware=None, plant=scenario.controller_model,
-                               plant_config=default_plant_config())
+                               plant_config=config)
 
 
 def add_ideal_run(result):

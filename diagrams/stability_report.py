@@ -25,7 +25,7 @@ from analysis import linearization as lin
 from . import equilibrium as eq
 from .closed_loop import build_closed_loop
 from .controllers import Nash
-from .scenario import ArmModel, default_plant_config
+from .scenario import ArmModel, as_welded
 from .sampled_stability import twin_section
 from .simulate import simulate
 from .yaml_schema import ConfigError
@@ -43,9 +43,11 @@ def _infinite(scenario):
 
 
 def _exact(scenario):
-    """The scenario's game on the ideal, exactly modelled, continuous arm."""
-    return dataclasses.replace(_infinite(scenario), plant=ArmModel(), controller_model=ArmModel(),
-                               hardware=None, plant_config=default_plant_config())
+    """The scenario's game on the ideal, exactly modelled, continuous arm (carrying the
+    gripper as one body if the scenario's world is the contact world)."""
+    welded = as_welded(_infinite(scenario))
+    exact = ArmModel(with_gripper=welded.controller_model.with_gripper)
+    return dataclasses.replace(welded, plant=exact, controller_model=exact)
 
 
 def _equilibrium_section(exact, A_cl):
@@ -97,8 +99,7 @@ def _lyapunov_section(run, setup):
 
 
 def _configured_section(scenario, A_cl):
-    config = dataclasses.replace(_infinite(scenario), hardware=None,
-                                 plant_config=default_plant_config())
+    config = as_welded(_infinite(scenario))
     try:
         A_m, v_m, x_m = eq.linearized_loop(config)
         out = dict(verdict=v_m.text(), stable=v_m.stable, spectral_abscissa=v_m.spectral_abscissa,
@@ -124,7 +125,7 @@ def _margins_section(exact, A_cl, samples):
     for name, make, value, bracketed, q in (("mass_scale_max", mass, m_max, m_br, q_m),
                                             ("payload_kg_max", payload, p_max, p_br, q_p)):
         if bracketed:
-            limits[name] = eq.failure_reason(make(value * 1.01 + 1e-3), q)
+            limits[name] = eq.failure_reason(make(eq.just_beyond(value)), q)
     return dict(
         eigenvalue_moves=moves,
         mass_scale_max=m_max, mass_scale_bracketed=m_br,

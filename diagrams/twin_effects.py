@@ -13,7 +13,7 @@ import numpy as np
 
 from .hardware import Hardware
 from .scenario import ArmModel
-from .simulate import simulate
+from .simulate import ideal_of, simulate
 
 
 def _alone(twin, **fields):
@@ -27,9 +27,7 @@ def effect_scenarios(twin):
     hw = twin.hardware
     sensors = dict(sensor_rate_hz=hw.sensor_rate_hz or 1000.0)
     return {
-        "ideal arm (continuous, exact)": dataclasses.replace(
-            twin, hardware=None, plant=twin.controller_model,
-            plant_config=type(twin)().plant_config),
+        "ideal arm (continuous, exact)": ideal_of(twin),
         "1 kHz loop, discrete plant": _alone(twin),
         f"command latency {1e3 * hw.command_latency_s:g} ms": _alone(
             twin, command_latency_s=hw.command_latency_s),

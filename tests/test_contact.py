@@ -10,6 +10,7 @@ import diagrams
 import models
 from diagrams import ArmModel, Nash, Scenario, cli
 from diagrams import equilibrium as eq
+from diagrams.simulate import ideal_of
 from models import generate as scene
 
 PICK = "scenarios/pick_and_place.yaml"
@@ -103,3 +104,20 @@ def test_the_contact_world_needs_a_discrete_plant():
     with pytest.raises(diagrams.ConfigError, match="grasp.finger_force_n"):
         dataclasses.replace(diagrams.load_scenario(PICK),
                             grasp=diagrams.contact.Grasp(finger_force_n=-1.0)).validate()
+
+
+def test_the_contact_world_on_the_twin_runs_beside_its_ideal_contact_run(tmp_path, capsys):
+    """`run` on the contact world with a hardware section also runs the ideal arm; that
+    run keeps the discrete plant its contact needs (a continuous one is refused)."""
+    twin = diagrams.load_scenario(PICK)
+    ideal = ideal_of(dataclasses.replace(
+        twin, hardware=diagrams.Hardware(control_rate_hz=1000.0)))
+    assert ideal.world == "contact" and ideal.plant_config.time_step == 0.001
+    assert ideal.hardware is None
+    f = tmp_path / "twin_contact.yaml"
+    f.write_text(open(PICK).read() + "hardware: {control_rate_hz: 1000.0}\nduration: 1.0\n")
+    assert cli.main(["run", "--config", str(f), "--no-replay", "--out", str(tmp_path / "o")]) == 0
+    capsys.readouterr()
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert m["ideal"]["block"]["distance_to_marker_m"] == pytest.approx(
+        m["block"]["distance_to_marker_m"], abs=1e-3)     # at 1 s the block has not moved

@@ -158,3 +158,52 @@ def test_follow_branch_finds_the_edge_without_jumping():
     assert bracketed and v == pytest.approx(0.2, rel=1e-5)
     v, bracketed, _ = continuation.follow_branch(lambda v, g: (True, v), 1.0, 8.0)
     assert not bracketed and v == 8.0
+
+
+def test_follow_branch_refuses_a_jump_to_another_branch():
+    # The branch x = v exists up to 2.0; beyond it the solver, started from anywhere,
+    # lands on a second branch x = v + 5. A long step from below 2 to above it "succeeds"
+    # unless the move in the state gives the jump away; a steep branch (x = 30 v) must
+    # still be followed with shorter steps.
+    def two_branches(v, guess):
+        return True, (v if v <= 2.0 else v + 5.0)
+    move = lambda a, b: abs(b - a)   # noqa: E731
+    v, bracketed, _ = continuation.follow_branch(two_branches, 0.0, 4.0, steps=2,
+                                                 spacing="linear", tol=1e-6)
+    assert not bracketed and v == 4.0            # without the guard: jumped, unnoticed
+    v, bracketed, state = continuation.follow_branch(two_branches, 0.0, 4.0, steps=2,
+                                                     spacing="linear", tol=1e-6,
+                                                     distance=move, max_move=0.5)
+    assert bracketed and v == pytest.approx(2.0, abs=1e-5) and state <= 2.0
+    v, bracketed, _ = continuation.follow_branch(lambda v, g: (True, 30 * v), 0.0, 1.0,
+                                                 spacing="linear", distance=move, max_move=0.5)
+    assert not bracketed and v == 1.0
+
+
+def test_the_margin_stops_where_the_branch_first_leaves_the_joint_limits():
+    """The contact world's arm, carrying its gripper: continued in steps of 0.01 the
+    holding equilibrium leaves E1's lower limit at a mass scale of 1.10 (and a solver
+    started from there later finds another equilibrium, far away, inside the limits); the
+    adaptive margin must end at that first exit, not jump past it."""
+    import diagrams
+    from diagrams.scenario import as_welded
+    welded = as_welded(diagrams.load_scenario("scenarios/pick_and_place.yaml"))
+    assert welded.world == "welded" and welded.plant.with_gripper
+    mass = lambda v: eq.with_plant(welded, mass_scale=v)   # noqa: E731
+    guess, first_exit = None, None
+    for v in np.arange(1.0, 1.2, 0.01):
+        try:
+            guess = eq.equilibrium_loop(mass(float(v)), q_guess=guess)[2]
+        except eq.NoEquilibrium as exc:
+            first_exit = (float(v), str(exc))
+            break
+    assert first_exit[0] == pytest.approx(1.10) and "E1" in first_exit[1]
+    value, bracketed, q = eq.margin(mass, 1.0, 64.0, "geometric")
+    assert bracketed and first_exit[0] - 0.01 < value < first_exit[0]
+    assert "E1" in eq.failure_reason(mass(eq.just_beyond(value)), q)
+    # The eight-step walk to a sampled error (the report's "mass_scale = 1.5" line) too.
+    game, sol = Nash(preset="paper").solve(24.0)
+    A_cl = game.A - sum(B @ K for B, K in zip(game.B, sol.K))
+    point = eq.branch_point(mass, 1.0, 1.5, A_cl)
+    assert not point["stable"] and "E1" in point["note"]
+    assert f"ends at {value:.4g}" in point["note"]

@@ -59,31 +59,37 @@ def _write_atomic(table, path):
 
 
 class ResultStore:
-    """The results of one campaign directory (see the module docstring)."""
+    """The results of one campaign directory (see the module docstring): read from disk
+    once, then kept in memory as runs are added, so a merge only writes."""
 
     def __init__(self, directory, create=True):
         self.dir = Path(directory)
         self.parts = self.dir / PARTS
         if create:
             self.parts.mkdir(exist_ok=True)
+        self._by_index = self._read()
         self._merged_at = time.monotonic()
 
-    def rows(self):
-        """Every finished run's row, one per index, by index, each with every column."""
+    def _read(self):
         rows = {}
         if (self.dir / RESULTS).exists():
             rows.update({r["index"]: r for r in pq.read_table(self.dir / RESULTS).to_pylist()})
         for part in sorted(self.parts.glob("run-*.parquet")):
             for r in pq.read_table(part).to_pylist():
                 rows[r["index"]] = r
-        names = {k for r in rows.values() for k in r}
-        return [{n: rows[i].get(n) for n in names} for i in sorted(rows)]
+        return rows
+
+    def rows(self):
+        """Every finished run's row, one per index, by index, each with every column."""
+        names = set(LEADING).union(*self._by_index.values())   # the columns a table has
+        return [{n: self._by_index[i].get(n) for n in names} for i in sorted(self._by_index)]
 
     def done(self):
-        return {r["index"] for r in self.rows()}
+        return set(self._by_index)
 
     def add(self, row):
         _write_atomic(_table([row]), self.parts / f"run-{row['index']:06d}.parquet")
+        self._by_index[row["index"]] = row
         if time.monotonic() - self._merged_at > MERGE_EVERY_S:
             self.merge()
 
@@ -178,7 +184,6 @@ class CampaignDirectory:
         if self.created:              # nothing was run into it: leave no trace
             self._remove_created()
         return False
-
 
 
 def record_session(directory, ran, wall_time_s, workers):

@@ -7,7 +7,6 @@ A comparison file is a scenario file (its `controller:` is not used) with a list
 
 import csv
 import dataclasses
-import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,14 +14,13 @@ from analysis import sampled
 
 from . import equilibrium as eq
 from .controllers import Controller, InverseDynamicsPD, Nash, NashIntegral, PDGravity, TeamLQR
-from .scenario import ArmModel, Scenario, as_welded
+from .scenario import Scenario
 from .simulate import ideal_of, simulate
 from .yaml_schema import ConfigError, load_typed, read_text
 
 COLUMNS = ("controller", "world", "tracking_error_rms_rad", "tracking_error_max_rad",
            "final_error_max_rad", "peak_torque_nm", "control_energy", "cost_1", "cost_2",
            "time_saturated_s", "stable")
-SAG_RAD = 0.05
 
 
 def _default_controllers():
@@ -114,20 +112,12 @@ def run_comparison(comparison, progress=None):
 def margins_of(controller, scenario, delay=True):
     """The model-error margins of a linear-feedback controller on the ideal arm: the
     largest mass scale and payload kept stable, the largest keeping the held posture
-    within SAG_RAD, and its design's delay margin (analysis.sampled)."""
-    welded = as_welded(scenario)
-    exact_arm = ArmModel(with_gripper=welded.controller_model.with_gripper)
-    exact = dataclasses.replace(welded, controller=controller, plant=exact_arm,
-                                controller_model=exact_arm)
-    mass = lambda v: eq.with_plant(exact, mass_scale=v)       # noqa: E731
-    payload = lambda m: eq.with_plant(exact, payload_kg=m)    # noqa: E731
+    within eq.SAG_RAD, and its design's delay margin (analysis.sampled)."""
+    exact = dataclasses.replace(eq.exact_counterpart(scenario), controller=controller)
     out = {}
-    for key, make, lo, hi, spacing in (("mass_scale", mass, 1.0, 64.0, "geometric"),
-                                       ("payload_kg", payload, 0.0, 200.0, "linear")):
-        value, bracketed, _ = eq.margin(make, lo, hi, spacing)
-        out[f"{key}_max"] = value if bracketed else None
-        value, bracketed, _ = eq.margin(make, lo, hi, spacing, max_sag=SAG_RAD)
-        out[f"{key}_max_within_sag"] = value if bracketed else None
+    for sag, suffix in ((None, ""), (eq.SAG_RAD, "_within_sag")):
+        for key, (value, bracketed, _) in eq.model_error_margins(exact, sag).items():
+            out[f"{key}_max{suffix}"] = value if bracketed else None
     if delay:
         from .closed_loop import build_closed_loop
         design = build_closed_loop(exact, log=False).controller.design
@@ -167,7 +157,7 @@ def margins_markdown(margins):
     rows = [dict(controller=name, **m) for name, m in margins.items()]
     return markdown(rows, cols) + ("\n\n(None: stable up to the search bound, x64 mass or "
                                    "200 kg; the within-sag margins keep the held posture "
-                                   f"within {SAG_RAD} rad of q_des)")
+                                   f"within {eq.SAG_RAD} rad of q_des)")
 
 
 def write_outputs(comparison, rows, runs, out_dir, margins=None):

@@ -19,6 +19,7 @@ from systems import SmoothJointTrajectory
 
 from .closed_loop import build_closed_loop
 from .controllers import Nash
+from .scenario import ArmModel, as_welded
 
 RESIDUAL_TOL = 1e-9
 EQUILIBRIUM_TOL = 1e-6     # as Drake's Linearize checks it
@@ -217,3 +218,27 @@ def margin(make, lo, hi, spacing, max_sag=None):
     if not evaluate(lo, None)[0]:
         return lo, True, None          # not even the exact model: no margin at all
     return continuation.follow_branch(evaluate, lo, hi, spacing=spacing, **_NO_JUMPS)
+
+
+SAG_RAD = 0.05    # a held posture this far off q_des is the paper's whole initial error
+MASS_BOUNDS = (1.0, 64.0)           # true/model mass-and-inertia ratio searched
+PAYLOAD_BOUNDS = (0.0, 200.0)       # unmodelled gripper payload searched (kg)
+
+
+def exact_counterpart(scenario):
+    """The scenario's loop on the ideal, exactly modelled, continuous arm (as_welded;
+    the arm carries the gripper as one body if the scenario's world is the contact
+    world): where the model-error margins start."""
+    welded = as_welded(scenario)
+    exact = ArmModel(with_gripper=welded.controller_model.with_gripper)
+    return dataclasses.replace(welded, plant=exact, controller_model=exact)
+
+
+def model_error_margins(exact, max_sag=None):
+    """{"mass_scale": (value, bracketed, q_eq), "payload_kg": (...)}: `margin` of the
+    true arm's mass scale and of an unmodelled payload, from the exact model up to the
+    search bounds (bracketed False: stable, or within max_sag, up to the bound)."""
+    mass = lambda v: with_plant(exact, mass_scale=v)        # noqa: E731
+    payload = lambda m: with_plant(exact, payload_kg=m)     # noqa: E731
+    return {"mass_scale": margin(mass, *MASS_BOUNDS, "geometric", max_sag),
+            "payload_kg": margin(payload, *PAYLOAD_BOUNDS, "linear", max_sag)}

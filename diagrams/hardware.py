@@ -14,7 +14,6 @@ joints `command_latency_s` after the tick (`latency_samples` gives the loop's to
 """
 
 import math
-import typing
 from dataclasses import dataclass, field
 
 from .yaml_schema import ConfigError

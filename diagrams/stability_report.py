@@ -25,16 +25,13 @@ from analysis import linearization as lin
 from . import equilibrium as eq
 from .closed_loop import build_closed_loop
 from .controllers import Nash
-from .scenario import ArmModel, as_welded
+from .scenario import as_welded
 from .sampled_stability import twin_section
 from .simulate import simulate
 from .yaml_schema import ConfigError
 
 NOISE_RAD = 1e-6  # the accuracy to which the simulated error matches the linear prediction
-SAG_RAD = 0.05    # a held posture this far off q_des is the paper's whole initial error
-MASS_BOUNDS = (1.0, 64.0)
 MIN_MASS_SCALE = 1.0 / 64.0
-PAYLOAD_BOUNDS = (0.0, 200.0)
 
 
 def _infinite(scenario):
@@ -43,11 +40,8 @@ def _infinite(scenario):
 
 
 def _exact(scenario):
-    """The scenario's game on the ideal, exactly modelled, continuous arm (carrying the
-    gripper as one body if the scenario's world is the contact world)."""
-    welded = as_welded(_infinite(scenario))
-    exact = ArmModel(with_gripper=welded.controller_model.with_gripper)
-    return dataclasses.replace(welded, plant=exact, controller_model=exact)
+    """The scenario's game on the ideal, exactly modelled, continuous arm."""
+    return eq.exact_counterpart(_infinite(scenario))
 
 
 def _equilibrium_section(exact, A_cl):
@@ -118,9 +112,10 @@ def _margins_section(exact, A_cl, samples):
     makers = dict(mass_scale=(mass, 1.0), payload_kg=(payload, 0.0))
     moves = [dict(error=key, value=val, **eq.branch_point(makers[key][0], makers[key][1], val, A_cl))
              for key, values in samples.items() for val in values]
-    m_max, m_br, q_m = eq.margin(mass, *MASS_BOUNDS, "geometric")
+    stable = eq.model_error_margins(exact)
+    within = eq.model_error_margins(exact, max_sag=eq.SAG_RAD)
+    (m_max, m_br, q_m), (p_max, p_br, q_p) = stable["mass_scale"], stable["payload_kg"]
     inv_max, inv_br, _ = eq.margin(inverse, 1.0, 1.0 / MIN_MASS_SCALE, "geometric")
-    p_max, p_br, q_p = eq.margin(payload, *PAYLOAD_BOUNDS, "linear")
     limits = {}
     for name, make, value, bracketed, q in (("mass_scale_max", mass, m_max, m_br, q_m),
                                             ("payload_kg_max", payload, p_max, p_br, q_p)):
@@ -133,10 +128,9 @@ def _margins_section(exact, A_cl, samples):
         mass_scale_min=1.0 / inv_max, mass_scale_min_bracketed=inv_br,
         payload_kg_max=p_max, payload_bracketed=p_br,
         payload_max_sag_rad=eq.offset_from_home(q_p),
-        limited_by=limits, sag_limit_rad=SAG_RAD,
-        mass_scale_max_within_sag=eq.margin(mass, *MASS_BOUNDS, "geometric", max_sag=SAG_RAD)[0],
-        payload_kg_max_within_sag=eq.margin(payload, *PAYLOAD_BOUNDS, "linear",
-                                            max_sag=SAG_RAD)[0],
+        limited_by=limits, sag_limit_rad=eq.SAG_RAD,
+        mass_scale_max_within_sag=within["mass_scale"][0],
+        payload_kg_max_within_sag=within["payload_kg"][0],
         note="largest true/model mass-and-inertia ratio, and largest unmodelled "
              "gripper payload, for which Drake's linearisation at the holding "
              "equilibrium stays stable; the equilibrium is followed from the exact "

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common import RandomDistribution
-from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import OutputPort
 from pydrake.systems.primitives import (Adder, Demultiplexer, DiscreteDerivative,
                                         DiscreteTimeDelay, FirstOrderLowPassFilter, Gain,
@@ -31,6 +30,7 @@ from pydrake.systems.sensors import RotaryEncoders
 
 from systems import Backlash, JointFriction
 
+from .gravity import add_plus_gravity
 from .scenario import ArmModel
 from .world import TRUE_ARM_STREAM, arm_plant
 
@@ -100,14 +100,8 @@ def add_robot_gravity_compensation(builder, hardware, command, state, true_arm, 
     model = robot_gravity_model(hardware, true_arm)
     stream = TRUE_ARM_STREAM if hardware.gravity_model == "calibrated" else 0
     plant, _ = arm_plant(model, seed, stream, gripper_opening=gripper_opening)
-    gravity = builder.AddNamedSystem("robot_gravity_compensation", InverseDynamics(
-        plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
-    gravity.plant_model = plant     # InverseDynamics does not keep its plant alive
-    builder.Connect(state, gravity.get_input_port_estimated_state())
-    total = builder.AddNamedSystem("robot_command", Adder(2, plant.num_velocities()))
-    builder.Connect(command, total.get_input_port(0))
-    builder.Connect(gravity.get_output_port_generalized_force(), total.get_input_port(1))
-    return total.get_output_port()
+    return add_plus_gravity(builder, plant, state, command, "robot_gravity_compensation",
+                            "robot_command")
 
 
 def torque_lag(bandwidth_hz, n, plant_step):
@@ -147,9 +141,9 @@ def add_command_path(builder, hardware, command, state, true_arm, effort_limits,
 
 
 def _arm_velocity_indices(plant, arm):
-    return np.concatenate([np.arange(j.velocity_start(), j.velocity_start() + j.num_velocities())
-                           for j in (plant.get_joint(i) for i in plant.GetJointIndices(arm))
-                           if j.num_velocities()]).astype(int)
+    """The arm's velocities' places in the plant's velocity vector."""
+    return plant.GetVelocitiesFromArray(arm, np.arange(plant.num_velocities(), dtype=float)
+                                        ).astype(int)
 
 
 def check_friction_step(coulomb, viscous, smoothing, plant, arm, plant_step, names, q):

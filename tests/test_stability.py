@@ -97,9 +97,9 @@ def test_margins_are_bracketed_and_consistent(report):
     for make, nominal, value in ((mass, 1.0, m["mass_scale_max_within_sag"]),
                                  (payload, 0.0, m["payload_kg_max_within_sag"])):
         assert eq.branch_point(make, nominal, value, sol.A_cl)[
-            "equilibrium_offset_rad"] <= ds.SAG_RAD
+            "equilibrium_offset_rad"] <= eq.SAG_RAD
         assert eq.branch_point(make, nominal, value * 1.05 + 1e-3, sol.A_cl)[
-            "equilibrium_offset_rad"] > ds.SAG_RAD
+            "equilibrium_offset_rad"] > eq.SAG_RAD
 
 
 def test_linearize_with_model_error_against_finite_differences():
@@ -180,7 +180,7 @@ def test_follow_branch_refuses_a_jump_to_another_branch():
     assert not bracketed and v == 1.0
 
 
-def test_the_margin_stops_where_the_branch_first_leaves_the_joint_limits():
+def test_the_margin_stops_where_the_branch_first_leaves_the_joint_limits(measured):
     """The contact world's arm, carrying its gripper: continued in steps of 0.01 the
     holding equilibrium leaves E1's lower limit at a mass scale of 1.10 (and a solver
     started from there later finds another equilibrium, far away, inside the limits); the
@@ -199,6 +199,8 @@ def test_the_margin_stops_where_the_branch_first_leaves_the_joint_limits():
             break
     assert first_exit[0] == pytest.approx(1.10) and "E1" in first_exit[1]
     value, bracketed, q = eq.margin(mass, 1.0, 64.0, "geometric")
+    measured("gripper-carrying arm: first exit of a 0.01-step scan, adaptive margin",
+             [first_exit[0], value])
     assert bracketed and first_exit[0] - 0.01 < value < first_exit[0]
     assert "E1" in eq.failure_reason(mass(eq.just_beyond(value)), q)
     # The eight-step walk to a sampled error (the report's "mass_scale = 1.5" line) too.

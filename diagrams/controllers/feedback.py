@@ -113,7 +113,7 @@ def compensate_latency(builder, inputs):
 def add_game_controller(builder, inputs, game, solution, alpha, latency_compensation=False):
     """The paper's loop for any linear-feedback game solution (Nash or team): the error,
     one player per input, the computed-torque law; returns its ControllerOutputs."""
-    from .base import ControllerOutputs, GameSetup, LinearDesign, initial_error
+    from .base import GameSetup, initial_error
 
     seen = compensate_latency(builder, inputs) if latency_compensation else None
     acting = seen.inputs if seen else inputs
@@ -123,8 +123,16 @@ def add_game_controller(builder, inputs, game, solution, alpha, latency_compensa
                                           [p.u for p in players])
     if seen:
         builder.Connect(command, seen.predictor.acceleration)
-    logs = {"e": error.e, **{f"u{i + 1}": p.u for i, p in enumerate(players)}}
     e0 = initial_error(error.D, inputs.trajectory, inputs.initial_state)
-    return ControllerOutputs(torque=torque, logs=logs, game=GameSetup(game, solution, e0),
+    return game_outputs(inputs, torque, error.e, players, GameSetup(game, solution, e0))
+
+
+def game_outputs(inputs, torque, e_port, players, setup):
+    """A game controller's ControllerOutputs: its torque, the error its players act on
+    and their inputs as logs, its game set-up, and its linear design at t = 0."""
+    from .base import ControllerOutputs, LinearDesign
+    game, solution = setup.game, setup.solution
+    logs = {"e": e_port, **{f"u{i + 1}": p.u for i, p in enumerate(players)}}
+    return ControllerOutputs(torque=torque, logs=logs, game=setup,
                              includes_gravity=not inputs.gravity_by_hardware,
                              design=LinearDesign(game.A, game.B[0], sum(solution.K_at(0.0))))

@@ -6,16 +6,16 @@ import typing
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.controllers import InverseDynamics
-from pydrake.systems.primitives import Adder, Demultiplexer, Multiplexer
+from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 import analysis as an
 from analysis import games, integral_design
 from systems import ErrorIntegrator
 
+from ..gravity import add_plus_gravity
 from ..yaml_schema import ConfigError
-from .base import ControllerOutputs, GameSetup, LinearDesign, initial_error
-from .feedback import add_computed_torque, add_players, add_tracking_error
+from .base import GameSetup, initial_error
+from .feedback import add_computed_torque, add_players, add_tracking_error, game_outputs
 from .nash import Nash, check_number, validate_borrowed_game
 
 _SOLVED = {}
@@ -93,10 +93,7 @@ class NashIntegral:
         builder.Connect(_total_torque(builder, inputs, torque), integrator.torque)
         e0 = np.concatenate([np.zeros(n), initial_error(error.D, inputs.trajectory,
                                                         inputs.initial_state)])
-        logs = {"e": e, **{f"u{i + 1}": p.u for i, p in enumerate(players)}}
-        return ControllerOutputs(torque=torque, logs=logs, game=GameSetup(game, solution, e0),
-                                 includes_gravity=not inputs.gravity_by_hardware,
-                                 design=LinearDesign(game.A, game.B[0], sum(solution.K)))
+        return game_outputs(inputs, torque, e, players, GameSetup(game, solution, e0))
 
 
 def _total_torque(builder, inputs, torque):
@@ -104,13 +101,6 @@ def _total_torque(builder, inputs, torque):
     the robot adds its own compensation (the anti-windup's estimate)."""
     if not inputs.gravity_by_hardware:
         return torque
-    n = inputs.n
-    gravity = builder.AddNamedSystem("expected_gravity", InverseDynamics(
-        inputs.model_with_gravity, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
-    gravity.plant_model = inputs.model_with_gravity
-    builder.Connect(inputs.state, gravity.get_input_port_estimated_state())
-    total = builder.AddNamedSystem("expected_torque", Adder(2, n))
-    builder.Connect(torque, total.get_input_port(0))
-    builder.Connect(gravity.get_output_port_generalized_force(), total.get_input_port(1))
-    return total.get_output_port()
+    return add_plus_gravity(builder, inputs.model_with_gravity, inputs.state, torque,
+                            "expected_gravity", "expected_torque")
 

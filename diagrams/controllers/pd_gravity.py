@@ -5,11 +5,12 @@ import typing
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.controllers import InverseDynamics, PidController
-from pydrake.systems.primitives import Adder, Demultiplexer
+from pydrake.systems.controllers import PidController
+from pydrake.systems.primitives import Demultiplexer
 
 import models
 
+from ..gravity import add_plus_gravity
 from ..yaml_schema import ConfigError
 from .base import ControllerOutputs, pd_design
 from .inverse_dynamics_pd import check_gains
@@ -70,14 +71,8 @@ class PDGravity:
         builder.Connect(inputs.state, pid.get_input_port_estimated_state())
         torque = pid.get_output_port_control()
         if not inputs.gravity_by_hardware:
-            gravity = builder.AddNamedSystem("gravity_compensation", InverseDynamics(
-                inputs.model, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
-            gravity.plant_model = inputs.model   # InverseDynamics does not keep it alive
-            builder.Connect(inputs.state, gravity.get_input_port_estimated_state())
-            total = builder.AddNamedSystem("springs_and_gravity", Adder(2, n))
-            builder.Connect(torque, total.get_input_port(0))
-            builder.Connect(gravity.get_output_port_generalized_force(), total.get_input_port(1))
-            torque = total.get_output_port()
+            torque = add_plus_gravity(builder, inputs.model, inputs.state, torque,
+                                      "gravity_compensation", "springs_and_gravity")
         damping = models.arm_limits(inputs.model_with_gravity,
                                     inputs.model_with_gravity.GetModelInstanceByName(
                                         "baxter_left_arm"))["damping"]

@@ -11,24 +11,41 @@ from .coupled_riccati import solve_nash_care
 from .error_system import alpha_matrix
 
 
+SETTLE_TIME_S = 5.0     # the design settles the paper's initial error within this (s)
+
+
 @dataclass
 class AlphaChoice:
     alpha: float
     table: list      # rows (alpha, convergence rate, settling time, peak correction / budget)
 
 
+def sampled_response(A, x0, t_end, n_samples):
+    """Sample times on [0, t_end] and x(t) = expm(A t) x0 at them (one expm, stepped)."""
+    ts = np.linspace(0.0, t_end, n_samples)
+    Phi = sla.expm(A * (ts[1] - ts[0]))
+    X = np.empty((n_samples, len(x0)))
+    X[0] = x0
+    for k in range(1, n_samples):
+        X[k] = Phi @ X[k - 1]
+    return ts, X
+
+
+def settling_time(ts, e1, tolerance):
+    """The time after which every |e1_k| stays within tolerance (inf: not by the end)."""
+    outside = np.nonzero(np.max(np.abs(e1), axis=1) > tolerance)[0]
+    if not outside.size:
+        return 0.0
+    return float("inf") if outside[-1] + 1 >= len(ts) else float(ts[outside[-1] + 1])
+
+
 def error_response(sol, e0, t_end, n_samples=3001):
     """Sample times, e(t) = expm(A_cl t) e0 and sum_i u_i(t) = -sum_i K_i e(t)."""
-    ts = np.linspace(0.0, t_end, n_samples)
-    Phi = sla.expm(sol.A_cl * (ts[1] - ts[0]))
-    E = np.empty((n_samples, len(e0)))
-    E[0] = e0
-    for k in range(1, n_samples):
-        E[k] = Phi @ E[k - 1]
+    ts, E = sampled_response(sol.A_cl, e0, t_end, n_samples)
     return ts, E, -E @ sum(sol.K).T
 
 
-def choose_alpha(make_game, e1_max, accel_budget, settle_time=5.0, settle_fraction=0.01,
+def choose_alpha(make_game, e1_max, accel_budget, settle_time=SETTLE_TIME_S, settle_fraction=0.01,
                  grid=(0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)):
     """The gentlest alpha that settles the paper's worst initial error in time, in budget.
 
@@ -50,9 +67,7 @@ def choose_alpha(make_game, e1_max, accel_budget, settle_time=5.0, settle_fracti
         e1 = -e1_max * np.ones(n)
         e0 = np.concatenate([e1, alpha_matrix(a, n) @ e1])
         ts, E, U = error_response(sol, e0, t_end=3.0 * settle_time)
-        outside = np.nonzero(np.max(np.abs(E[:, :n]), axis=1) > settle_fraction * e1_max)[0]
-        t_settle = float(ts[outside[-1] + 1]) if outside.size and outside[-1] + 1 < len(ts) \
-            else (0.0 if not outside.size else float("inf"))
+        t_settle = settling_time(ts, E[:, :n], settle_fraction * e1_max)
         ratio = float(np.max(np.max(np.abs(U), axis=0) / budget))
         rows.append((float(a), -sol.spectral_abscissa, t_settle, ratio))
         if chosen is None and t_settle <= settle_time and ratio <= 1.0:

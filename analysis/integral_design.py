@@ -19,13 +19,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
+from .alpha_choice import SETTLE_TIME_S, sampled_response, settling_time
 from .coupled_riccati import solve_nash_care
 from .games import integral_game
 
 SDK_TOLERANCE_RAD = np.deg2rad(0.5)
-SETTLE_TIME_S = 5.0
 PEAK_ERROR_RAD = 0.05
 R_SCALES = (1.0, 0.3, 0.1, 0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4)
 INTEGRAL_WEIGHTS = (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0, 1e4)
@@ -52,22 +51,11 @@ def disturbance_response(game, disturbance, t_end, n_samples=2001):
     M = np.zeros((game.n + 1, game.n + 1))
     M[:game.n, :game.n] = sol.A_cl
     M[:game.n, game.n] = -B @ disturbance      # e2' = ... - d: the arm is pushed off q_des
-    ts = np.linspace(0.0, t_end, n_samples)
-    step = sla.expm(M * (ts[1] - ts[0]))
-    x = np.zeros(game.n + 1)
-    x[-1] = 1.0
-    E = np.empty((n_samples, game.n))
-    for k in range(n_samples):
-        E[k] = x[:game.n]
-        x = step @ x
+    x0 = np.zeros(game.n + 1)
+    x0[-1] = 1.0                                # the constant input, carried as a state
+    ts, X = sampled_response(M, x0, t_end, n_samples)
+    E = X[:, :game.n]
     return ts, E[:, n:2 * n], -E @ sum(sol.K).T, sol
-
-
-def _settling_time(ts, e1, tolerance):
-    outside = np.nonzero(np.max(np.abs(e1), axis=1) > tolerance)[0]
-    if not outside.size:
-        return 0.0
-    return float("inf") if outside[-1] + 1 >= len(ts) else float(ts[outside[-1] + 1])
 
 
 def choose_integral_design(base_game, alpha, disturbance, accel_budget,
@@ -85,7 +73,7 @@ def choose_integral_design(base_game, alpha, disturbance, accel_budget,
             game = integral_game(base_game, [w, w / 2], alpha, r_scale=s)
             ts, e1, U, sol = disturbance_response(game, np.asarray(disturbance), 3 * SETTLE_TIME_S)
             peak = float(np.max(np.abs(e1)))
-            t_settle = _settling_time(ts, e1, SDK_TOLERANCE_RAD)
+            t_settle = settling_time(ts, e1, SDK_TOLERANCE_RAD)
             ratio = float(np.max(np.max(np.abs(U), axis=0) / budget))
             rows.append((s, w, peak, t_settle, ratio, sol.spectral_abscissa))
             if peak <= PEAK_ERROR_RAD and t_settle <= SETTLE_TIME_S and ratio <= 1.0:

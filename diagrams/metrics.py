@@ -7,13 +7,12 @@ import importlib.metadata
 import numpy as np
 
 import analysis as an
+from analysis.alpha_choice import SETTLE_TIME_S
 import models
 
 from .contact import contact_metrics
 
 SCHEMA = "baxter-nash/metrics/2"
-SETTLE_TIME_S = 5.0     # the initial error has settled by then (alpha's design, eq. (3))
-
 
 def versions():
     def version(name):
@@ -25,9 +24,7 @@ def versions():
 
 
 def _integral(t, y):
-    if len(t) < 2:
-        return 0.0
-    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+    return float(np.trapezoid(y, t))
 
 
 def applied_torque(result):

@@ -23,9 +23,14 @@ def main_job(tmp_path_factory):
     return out
 
 
-def test_the_block_is_picked_carried_over_the_obstacle_and_placed(main_job):
+def test_the_block_is_picked_carried_over_the_obstacle_and_placed(main_job, measured):
     m = json.loads((main_job / "metrics.json").read_text())
     b = m["block"]
+    for key in ("distance_to_marker_m", "tilt_deg", "carried_translation_m",
+                "carried_rotation_deg", "touched_obstacle", "max_finger_penetration_m"):
+        measured(f"main job: block {key}", b[key])
+    measured("main job: simulation wall time (s), real-time factor",
+             [m["wall_time_s"], m["real_time_factor"]])
     assert m["status"]["status"] == "ok" and m["config"]["world"] == "contact"
     assert b["grasped"] and b["lifted"] and not b["block_dropped"]
     assert b["distance_to_marker_m"] <= 0.01 and b["tilt_deg"] <= 5.0
@@ -66,17 +71,18 @@ def _pick(**grasp):
     return dataclasses.replace(base, grasp=dataclasses.replace(base.grasp, **grasp))
 
 
-def test_a_grip_too_weak_drops_the_block_and_says_when_and_where():
+def test_a_grip_too_weak_drops_the_block_and_says_when_and_where(measured):
     """0.3 N a finger holds at most 2 x 0.8 x 0.3 = 0.48 N of the block's 0.98 N weight."""
     run = diagrams.simulate(dataclasses.replace(_pick(finger_force_n=0.3), duration=9.0))
     b = run.metrics["block"]
+    measured("0.3 N grip: dropped at (s), where (m)", [b["dropped_at_s"], b["dropped_at_m"]])
     assert b["grasped"] and b["block_dropped"]
     plan = run.loop.plan
     assert plan.grasp_end <= b["dropped_at_s"] <= plan.release_time
     assert np.linalg.norm(np.array(b["dropped_at_m"][:2]) - np.array(scene.BLOCK_XY)) < 0.05
 
 
-def test_an_unknown_payload_sags_as_the_stability_prediction_says():
+def test_an_unknown_payload_sags_as_the_stability_prediction_says(measured):
     """Held still in the air after the lift, the arm that does not know the block sags to
     the equilibrium the stability machinery predicts for that payload at that posture."""
     run = diagrams.simulate(dataclasses.replace(
@@ -91,6 +97,8 @@ def test_an_unknown_payload_sags_as_the_stability_prediction_says():
                        payload_offset_m=models.GRIPPER.tcp_offset),
         controller_model=ArmModel(with_gripper=True)), q_des=q_lift)[2][:7] - q_lift
     big = np.abs(predicted) > 0.02
+    measured("unknown block: sag / predicted sag on the joints sagging over 0.02 rad",
+             sag[big] / predicted[big])
     assert big.sum() >= 2
     np.testing.assert_allclose(sag[big], predicted[big], rtol=0.2)
     # Known, the same payload leaves no such sag.

@@ -76,7 +76,7 @@ def test_a_controller_from_outside_the_package_runs_through_the_builder():
         diagrams.build_closed_loop(twin)
 
 
-def test_scenario_file_selects_matched_inverse_dynamics_pd(tmp_path, capsys):
+def test_scenario_file_selects_matched_inverse_dynamics_pd(tmp_path, capsys, measured):
     nash = tmp_path / "nash.yaml"
     nash.write_text("controller: !Nash {preset: paper}\nduration: 8.0\n")
     pd = tmp_path / "pd.yaml"
@@ -88,6 +88,7 @@ def test_scenario_file_selects_matched_inverse_dynamics_pd(tmp_path, capsys):
     a = np.load(tmp_path / "nash" / "timeseries.npz")
     b = np.load(tmp_path / "pd" / "timeseries.npz")
     np.testing.assert_array_equal(a["t"], b["t"])
+    measured("max |q_Nash - q_IDPD matched| over 8 s (rad)", np.max(np.abs(a["q"] - b["q"])))
     assert np.max(np.abs(a["q"] - b["q"])) <= 1e-6
     assert "u1" in a.files and "u1" not in b.files
 

@@ -9,11 +9,13 @@ from pydrake.multibody.plant import MultibodyPlant
 import analysis as an
 import diagrams
 import models
-from analysis import games, integral_design, team
+from analysis import games, integral_design
+from analysis.alpha_choice import sampled_response
 from diagrams import (ArmModel, InverseDynamicsPD, Nash, NashIntegral, PDGravity, Scenario,
                       TeamLQR, cli)
 from diagrams import compare
 from diagrams.controllers import pd_gravity
+from systems import SmoothJointTrajectory
 from arm_bounds import acceleration_budget
 
 HEAVY = ArmModel(mass_scale=1.2, payload_kg=1.0)
@@ -24,7 +26,7 @@ def nash_run():
     return diagrams.simulate(Scenario(controller=Nash(preset="paper")))
 
 
-def test_a_vanishing_integral_weight_gives_back_the_nash_law(nash_run):
+def test_a_vanishing_integral_weight_gives_back_the_nash_law(nash_run, measured):
     tiny = NashIntegral(game=Nash(preset="paper"), integral_weights=[1e-10, 1e-10], r_scale=1.0)
     game, sol = tiny.solve()
     K = sum(sol.K)
@@ -32,12 +34,14 @@ def test_a_vanishing_integral_weight_gives_back_the_nash_law(nash_run):
     np.testing.assert_allclose(K[:, 7:], K_nash, rtol=1e-3, atol=1e-6)
     assert np.max(np.abs(K[:, :7])) < 1e-3
     run = diagrams.simulate(Scenario(controller=tiny))
+    measured("integral weight 1e-10: max |q - q_Nash| (rad)", np.max(np.abs(run.q - nash_run.q)))
     assert np.max(np.abs(run.q - nash_run.q)) <= 1e-5
 
 
-def test_the_team_lqr_is_pareto_better_than_the_nash_pair(nash_run):
+def test_the_team_lqr_is_pareto_better_than_the_nash_pair(nash_run, measured):
     run = diagrams.simulate(Scenario(controller=TeamLQR(game=Nash(preset="paper"))))
     team_sum, nash_sum = sum(run.metrics["cost_final"]), sum(nash_run.metrics["cost_final"])
+    measured("J_1 + J_2: team LQR, Nash", [team_sum, nash_sum])
     assert team_sum <= nash_sum
     # The sum of the players' cost matrices under the team gains is the team's own
     # Riccati solution (a second computation of the same value).
@@ -47,25 +51,32 @@ def test_the_team_lqr_is_pareto_better_than_the_nash_pair(nash_run):
     assert team_sum == pytest.approx(0.5 * e0 @ sol.value @ e0, rel=1e-6)
 
 
-def test_nash_integral_holds_a_heavier_arm_where_the_paper_law_sags():
+def test_nash_integral_holds_a_heavier_arm_where_the_paper_law_sags(measured):
     nash = diagrams.simulate(Scenario(controller=Nash(preset="paper"), plant=HEAVY))
+    measured("mass x1.2 + 1 kg: Nash's status, final error (rad)",
+             [nash.status.status, nash.metrics["final_error_max_rad"]])
     assert nash.metrics["final_error_max_rad"] > 0.1
     held = diagrams.simulate(Scenario(controller=NashIntegral(game=Nash(preset="paper")),
                                       plant=HEAVY))
     assert held.status.ok
     assert max(held.metrics["final_error_rad"].values()) <= 1e-3
     game, sol = held.loop.controller.game.game, held.loop.controller.game.solution
+    measured("mass x1.2 + 1 kg: NashIntegral's largest final error (rad)",
+             max(held.metrics["final_error_rad"].values()))
+    measured("its certificate's relative residual", an.certify_nash(game, sol).relative_residual)
     assert game.n == 21 and an.certify_nash(game, sol).ok
 
 
+def _plant(model):
+    p = MultibodyPlant(0.0)
+    arm = models.add_baxter_arm(p, mass_scale=model.mass_scale, payload_kg=model.payload_kg)
+    p.Finalize()
+    return p, arm
+
+
 def _design_inputs():
-    def plant(model):
-        p = MultibodyPlant(0.0)
-        arm = models.add_baxter_arm(p, mass_scale=model.mass_scale, payload_kg=model.payload_kg)
-        p.Finalize()
-        return p, arm
-    nominal, arm = plant(ArmModel())
-    true, _ = plant(HEAVY)
+    nominal, arm = _plant(ArmModel())
+    true, _ = _plant(HEAVY)
     cn, ct = nominal.CreateDefaultContext(), true.CreateDefaultContext()
     nominal.SetPositions(cn, models.ARM.home)
     true.SetPositions(ct, models.ARM.home)
@@ -85,6 +96,45 @@ def test_the_integral_design_is_the_one_derived_from_the_arm():
     # The next gentler design on the grid fails a criterion.
     gentler = [row for row in design.table if row[0] > s]
     assert all(r[2] > integral_design.PEAK_ERROR_RAD or r[3] > 5.0 for r in gentler)
+
+
+def test_drake_holds_the_heavier_arm_as_the_linear_design_predicts_once_its_gain_error_counts(
+        measured):
+    """Held at home on the design's heavier arm, Drake's run of NashIntegral settles within
+    the design's 5 s; its peak error (0.060 rad) exceeds the design's own prediction
+    (0.046, which assumes the commanded acceleration is obtained), and a second linear
+    model that also carries the law's input gain error M_true^-1 M_nom reproduces it."""
+    home = SmoothJointTrajectory.constant(models.ARM.home)
+    loop = diagrams.build_closed_loop(Scenario(controller=NashIntegral(game=Nash(preset="paper")),
+                                               plant=HEAVY, duration=15.0), trajectory=home)
+    loop.x0 = np.concatenate([models.ARM.home, np.zeros(7)])
+    run = diagrams.run_loop(loop)
+    worst = np.max(np.abs(run.e1), axis=1)
+    outside = np.nonzero(worst > integral_design.SDK_TOLERANCE_RAD)[0]
+    measured("Drake: peak error (rad), back within 0.5 deg at (s)",
+             [worst.max(), run.t[outside[-1] + 1]])
+    assert run.t[outside[-1] + 1] <= integral_design.SETTLE_TIME_S
+
+    disturbance, _ = _design_inputs()
+    game, sol = NashIntegral(game=Nash(preset="paper")).solve()
+    n, B, K = 7, game.B[0], sum(sol.K)
+    gain_error = np.linalg.solve(_mass_matrix_at_home(HEAVY), _mass_matrix_at_home(ArmModel()))
+    for label, input_gain, low, high in (("exact input", np.eye(n), 1.2, 1.4),
+                                         ("with the gain error", gain_error, 0.97, 1.06)):
+        M = np.zeros((game.n + 1, game.n + 1))
+        M[:game.n, :game.n] = game.A - B @ input_gain @ K
+        M[:game.n, game.n] = -B @ disturbance
+        _, X = sampled_response(M, np.eye(game.n + 1)[-1], 15.0, 3001)
+        peak = np.max(np.abs(X[:, n:2 * n]))
+        measured(f"linear model's peak (rad), {label}", peak)
+        assert low < worst.max() / peak < high, (worst.max(), peak)
+
+
+def _mass_matrix_at_home(model):
+    p, _ = _plant(model)
+    ctx = p.CreateDefaultContext()
+    p.SetPositions(ctx, models.ARM.home)
+    return p.CalcMassMatrix(ctx)
 
 
 def test_pd_gravity_is_the_stock_springs_law():
@@ -194,7 +244,7 @@ def test_drakes_idc_has_the_nash_designs_mass_margin():
     assert limits[1][0] == pytest.approx(limits[0][0], rel=1e-6)
 
 
-def test_a_stiff_nash_integral_tracks_within_the_sdk_tolerance_on_the_twin():
+def test_a_stiff_nash_integral_tracks_within_the_sdk_tolerance_on_the_twin(measured):
     """The goal on the twin (every joint's RMS error along the pick-and-place within
     Baxter's 0.5 deg): the stiff NashIntegral of scenarios/compare.yaml reaches it, with a
     certified augmented game and a delay margin above the twin's 5 ms loop delay."""
@@ -204,6 +254,7 @@ def test_a_stiff_nash_integral_tracks_within_the_sdk_tolerance_on_the_twin():
     assert an.certify_nash(game, sol).ok
     run = diagrams.simulate(dataclasses.replace(cmp.base(), controller=stiff))
     rms = run.metrics["tracking_error_rms_after_settling_rad"]
+    measured("stiff NashIntegral on the twin: worst RMS after settling (rad)", max(rms.values()))
     assert run.status.ok and max(rms.values()) < integral_design.SDK_TOLERANCE_RAD, rms
     design = run.loop.controller.design
     from analysis import sampled

@@ -4,7 +4,6 @@ its exact exit status, one line on stderr, and every directory exactly as before
 import hashlib
 import importlib
 import json
-import os
 import re
 import signal
 import subprocess

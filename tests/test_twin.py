@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlantConfig
 
-import analysis as an
 import diagrams
 import models
 from analysis import linearization as lin
@@ -36,11 +35,13 @@ def hold(scenario, x0=None):
     return diagrams.run_loop(loop)
 
 
-def test_every_effect_off_reproduces_the_ideal_run():
+def test_every_effect_off_reproduces_the_ideal_run(measured):
     ideal = diagrams.simulate(Scenario(duration=8.0))
     for hw in (Hardware(), Hardware(gravity_compensation="suppressed")):
         twin = diagrams.simulate(Scenario(duration=8.0, hardware=hw))
         np.testing.assert_array_equal(twin.t, ideal.t)
+        measured(f"max |q_twin - q_ideal| (rad), compensation {hw.gravity_compensation}",
+                 np.max(np.abs(twin.q - ideal.q)))
         assert np.max(np.abs(twin.q - ideal.q)) <= 1e-8
     # With the robot's compensation the controller's own command leaves g out: what it
     # commands plus g(q) of the true arm is the ideal law's torque.
@@ -48,7 +49,7 @@ def test_every_effect_off_reproduces_the_ideal_run():
                          - ideal.metrics["peak_torque_nm"]["S1"])) <= 1e-6
 
 
-def test_zero_order_hold_converges_at_first_order():
+def test_zero_order_hold_converges_at_first_order(measured):
     """A held command errs by O(h): halving the period halves the distance to the
     continuous run (the order a zero-order hold predicts). Without joint damping: W2
     damps itself within 0.86 ms (M/d), so with damping the first-order regime starts
@@ -62,10 +63,12 @@ def test_zero_order_hold_converges_at_first_order():
         run = diagrams.simulate(dataclasses.replace(base, hardware=Hardware(control_rate_hz=rate)))
         errs.append(np.max(np.abs(run.q - ref.q)))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    measured("max |q_held - q_continuous| at 125, 250, 500 Hz (rad)", errs)
+    measured("observed orders", orders)
     assert np.all(np.abs(orders - 1.0) < 0.15), (errs, orders)
 
 
-def test_encoders_report_whole_ticks_below_the_true_position():
+def test_encoders_report_whole_ticks_below_the_true_position(measured):
     ticks = 4096
     hw = Hardware(control_rate_hz=1000.0, sensor_rate_hz=1000.0, encoder_ticks=ticks)
     run = diagrams.simulate(Scenario(duration=0.5, log_period=0.001, hardware=hw,
@@ -73,6 +76,8 @@ def test_encoders_report_whole_ticks_below_the_true_position():
     step = 2 * np.pi / ticks
     q_meas = run.series["measured_state"][1:, :7]    # from the first read on
     counts = q_meas / step
+    measured("max distance of a reading from a whole tick (ticks)",
+             np.max(np.abs(counts - np.round(counts))))
     assert np.max(np.abs(counts - np.round(counts))) < 1e-9
     # RotaryEncoders floors: the reading is the true position of the sample before
     # (the sensor read), rounded down to a whole tick.
@@ -90,16 +95,18 @@ def _noise_floor(sigma):
     return float(np.sqrt(np.mean((e1 - e1.mean(axis=0)) ** 2)))
 
 
-def test_noise_raises_the_error_floor_as_its_sigma():
+def test_noise_raises_the_error_floor_as_its_sigma(measured):
     """The error about its mean while holding grows as sigma (the loop is linear in the
     noise; unfiltered, the velocity estimate's noise is large enough for the law's
     Coriolis term, quadratic in it, to add a sigma^2 drift)."""
     floors = [_noise_floor(s) for s in (0.0, 1e-5, 4e-5)]
+    measured("error floor at sigma 0, 1e-5, 4e-5 (rad)", floors)
+    measured("floor ratio for 4 x sigma", floors[2] / floors[1])
     assert floors[0] < 1e-3 * floors[1]
     assert floors[2] / floors[1] == pytest.approx(4.0, rel=0.2), floors
 
 
-def test_the_delay_margin_agrees_with_the_sampled_prediction():
+def test_the_delay_margin_agrees_with_the_sampled_prediction(measured):
     """Drake's discrete-time loop (AutoDiffXd Jacobian of its update) and the exact
     discretisation of the error system lose stability at the same delay. The joints'
     damping is set to zero in the arm and its model: Baxter's W2 damps itself faster
@@ -122,10 +129,12 @@ def test_the_delay_margin_agrees_with_the_sampled_prediction():
     assert radii[0] < 1.0 < radii[1], radii
     predicted = [sampled.delayed_spectral_radius(game.A, game.B[0], sum(sol.K), h, m)
                  for m in (m_star, m_star + 1)]
+    measured(f"spectral radius at {m_star}, {m_star + 1} periods of 10 ms: Drake, exact "
+             "discretisation", " ".join(f"{r:.6f}" for r in radii + list(predicted)))
     np.testing.assert_allclose(radii, predicted, atol=2e-4)
 
 
-def test_coulomb_friction_leaves_the_predicted_steady_error():
+def test_coulomb_friction_leaves_the_predicted_steady_error(measured):
     """With friction f on S0 alone the law's restoring force M kp e1 can hold the arm
     anywhere it does not exceed f: the error band's edge is e1_S0 = (M^-1)_00 f / kp_S0.
     Approaching from outside, the arm comes to rest just inside that edge (its speed
@@ -144,19 +153,22 @@ def test_coulomb_friction_leaves_the_predicted_steady_error():
     K = sum(run.loop.controller.game.solution.K)
     kp = K[0, 0] + K[0, 7] * 1.0
     band = M_inv[0, 0] * f / kp
+    measured("S0 error at rest, band edge (M^-1)_00 f / kp (rad)", [run.e1[-1, 0], band])
     assert 0.8 * band < run.e1[-1, 0] < band
     assert 0.03 < band < 0.2
     late = run.t >= 6.0
     assert np.max(np.abs(np.diff(run.e1[late, 0]) / np.diff(run.t[late]))) < 2e-3  # creeping
 
 
-def test_an_unmodelled_payload_biases_the_error_as_the_stability_report_predicts():
+def test_an_unmodelled_payload_biases_the_error_as_the_stability_report_predicts(measured):
     payload = ArmModel(payload_kg=0.3)
     predicted = eq.equilibrium_loop(Scenario(plant=payload))[2][:7]
     nominal = Hardware(control_rate_hz=1000.0, gravity_model="nominal")
     run = hold(Scenario(duration=30.0, plant=payload, hardware=nominal,
                         plant_config=discrete(0.001)))
     sag = run.q[-1] - models.ARM.home
+    measured("0.3 kg payload: largest sag, largest distance from the predicted equilibrium (rad)",
+             [np.max(np.abs(sag)), np.max(np.abs(run.q[-1] - predicted))])
     assert np.max(np.abs(sag)) > 0.1
     np.testing.assert_allclose(run.q[-1], predicted, atol=0.02 * np.max(np.abs(sag)))
     # The robot calibrated with the payload on compensates it: no sag.
@@ -166,13 +178,14 @@ def test_an_unmodelled_payload_biases_the_error_as_the_stability_report_predicts
     assert np.max(np.abs(run.q[-1] - models.ARM.home)) < 1e-3
 
 
-def test_latency_compensation_cuts_the_tracking_error():
+def test_latency_compensation_cuts_the_tracking_error(measured):
     hw = Hardware(control_rate_hz=1000.0, command_latency_s=0.004, sensor_rate_hz=1000.0)
     rms = []
     for compensate in (False, True):
         run = diagrams.simulate(Scenario(controller=Nash(latency_compensation=compensate),
                                          hardware=hw, plant_config=discrete(0.001)))
         rms.append(max(run.metrics["tracking_error_rms_after_settling_rad"].values()))
+    measured("4 ms latency: RMS error without, with compensation (rad)", rms)
     assert rms[1] < 0.2 * rms[0], rms
 
 
@@ -184,12 +197,17 @@ def twin_run(tmp_path_factory):
     return out
 
 
-def test_the_twin_reproduces_the_papers_experimental_finding(twin_run):
+def test_the_twin_reproduces_the_papers_experimental_finding(twin_run, measured):
     m = json.loads((twin_run / "metrics.json").read_text())
     ideal = m["ideal"]
     data = np.load(twin_run / "timeseries.npz")
     e1 = data["q_des"] - data["q"]
     late = data["t"] >= 21.0
+    for key in ("final_error_max_rad", "cost_relative_gap", "peak_torque_fraction_of_limit",
+                "control_energy_players"):
+        measured(f"{key}: twin, ideal", [m[key], ideal[key]])
+    measured("after 21 s: largest std of e1 (rad)", np.max(np.std(e1[late], axis=0)))
+    measured("real-time factor of the twin run", m["real_time_factor"])
     # The errors settle to a band that does not converge: still, and far from zero.
     assert m["final_error_max_rad"] > 1e3 * ideal["final_error_max_rad"]
     assert np.max(np.std(e1[late], axis=0)) < 0.2 * m["final_error_max_rad"]
@@ -239,7 +257,7 @@ def test_where_drake_cannot_linearise_the_twin_the_reason_is_given():
     assert len(ss.smooth_part(twin)[1]) == 3
 
 
-def test_the_robots_own_compensation_decides_whether_a_heavier_arm_sags():
+def test_the_robots_own_compensation_decides_whether_a_heavier_arm_sags(measured):
     """Issue 10's prototype finding: with the robot's gravity compensation calibrated on the
     true arm a 10 % heavier arm with 0.3 kg tracks within a band; from the nominal model
     the paper's soft gains let it sag by over a radian."""
@@ -248,5 +266,8 @@ def test_the_robots_own_compensation_decides_whether_a_heavier_arm_sags():
                  .items())
     calibrated, nominal = (te.prototype_row(label, s) for label, s in cases[-2:])
     assert "true arm" in calibrated["case"] and "nominal" in nominal["case"]
+    for row in (calibrated, nominal):
+        measured(f"{row['case']}: max, RMS 5-20 s, final (rad)",
+                 [row["max_rad"], row["rms_rad"], row["final_rad"]])
     assert calibrated["rms_rad"] < 0.1 and calibrated["final_rad"] < 0.05
     assert nominal["rms_rad"] > 1.0 and nominal["final_rad"] > 1.0

@@ -8,15 +8,16 @@ paper's weights and open choices), `games` (the project's games), `alpha_choice`
 sampled, delayed loop).
 """
 
-from . import games, paper
-from .certificate import NashCertificate, best_response, certify_nash, cost_matrices, game_cost
-from .coupled_riccati import solve_nash_care
-from .costs import cost_rates, running_costs
-from .dre import solve_nash_dre
-from .equilibria import find_equilibria, same_equilibrium
-from .error_system import alpha_matrix, error_system, integral_error_system
-from .lq_game import GameSpecError, IndefiniteWeightWarning, LQGame
-from .solution import NashDRESolution, NashSolution, NashSolveError, spectral_abscissa
+from baxter_nash.analysis import games
+from baxter_nash.analysis import paper
+from baxter_nash.analysis.certificate import NashCertificate, best_response, certify_nash, cost_matrices, game_cost
+from baxter_nash.analysis.coupled_riccati import solve_nash_care
+from baxter_nash.analysis.costs import cost_rates, running_costs
+from baxter_nash.analysis.dre import solve_nash_dre
+from baxter_nash.analysis.equilibria import find_equilibria, same_equilibrium
+from baxter_nash.analysis.error_system import alpha_matrix, error_system, integral_error_system
+from baxter_nash.analysis.lq_game import GameSpecError, IndefiniteWeightWarning, LQGame
+from baxter_nash.analysis.solution import NashDRESolution, NashSolution, NashSolveError, spectral_abscissa
 
 __all__ = [
     "LQGame", "GameSpecError", "IndefiniteWeightWarning", "error_system",

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .coupled_riccati import solve_nash_care
-from .error_system import alpha_matrix
+from baxter_nash.analysis.coupled_riccati import solve_nash_care
+from baxter_nash.analysis.error_system import alpha_matrix
 
 
 SETTLE_TIME_S = 5.0     # the design settles the paper's initial error within this (s)

@@ -7,8 +7,9 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
-from . import games, paper
-from .coupled_riccati import solve_nash_care
+from baxter_nash.analysis import games
+from baxter_nash.analysis import paper
+from baxter_nash.analysis.coupled_riccati import solve_nash_care
 
 
 def scaled_game(n_joints, n_players, alpha=paper.ALPHA):

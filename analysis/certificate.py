@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .lq_game import LQGame
-from .lyapunov import policy_evaluation
-from .solution import accepted_tolerance
+from baxter_nash.analysis.lq_game import LQGame
+from baxter_nash.analysis.lyapunov import policy_evaluation
+from baxter_nash.analysis.solution import accepted_tolerance
 
 
 def cost_matrices(game: LQGame, gains):

@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dre import dre_steady_state
-from .equilibria import find_equilibria
-from .lq_game import LQGame
-from .lyapunov import lyapunov_iterations, team_start
-from .newton import newton
-from .solution import NashSolution, NashSolveError, SolverAttemptError, accept_solution
+from baxter_nash.analysis.dre import dre_steady_state
+from baxter_nash.analysis.equilibria import find_equilibria
+from baxter_nash.analysis.lq_game import LQGame
+from baxter_nash.analysis.lyapunov import lyapunov_iterations, team_start
+from baxter_nash.analysis.newton import newton
+from baxter_nash.analysis.solution import NashSolution, NashSolveError, SolverAttemptError, accept_solution
 
 METHODS = ("auto", "newton", "lyapunov", "dre")
 

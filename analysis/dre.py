@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .lq_game import LQGame
-from .solution import NashDRESolution, NashSolveError, SolverAttemptError
+from baxter_nash.analysis.lq_game import LQGame
+from baxter_nash.analysis.solution import NashDRESolution, NashSolveError, SolverAttemptError
 
 
 def _unpack(y, game):

@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
-from .dre import dre_steady_state
-from .lq_game import LQGame
-from .lyapunov import team_start
-from .newton import newton
-from .solution import SolverAttemptError, accept_solution
+from baxter_nash.analysis.dre import dre_steady_state
+from baxter_nash.analysis.lq_game import LQGame
+from baxter_nash.analysis.lyapunov import team_start
+from baxter_nash.analysis.newton import newton
+from baxter_nash.analysis.solution import SolverAttemptError, accept_solution
 
 
 def same_equilibrium(a, b):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lq_game import GameSpecError
+from baxter_nash.analysis.lq_game import GameSpecError
 
 
 def alpha_matrix(alpha, n_joints=7):

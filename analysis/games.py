@@ -8,9 +8,9 @@ import warnings
 import numpy as np
 import scipy.linalg as sla
 
-from . import paper
-from .error_system import error_system, integral_error_system
-from .lq_game import IndefiniteWeightWarning, LQGame
+from baxter_nash.analysis import paper
+from baxter_nash.analysis.error_system import error_system, integral_error_system
+from baxter_nash.analysis.lq_game import IndefiniteWeightWarning, LQGame
 
 PRESETS = ("paper", "default")
 

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .alpha_choice import SETTLE_TIME_S, sampled_response, settling_time
-from .coupled_riccati import solve_nash_care
-from .games import integral_game
+from baxter_nash.analysis.alpha_choice import SETTLE_TIME_S, sampled_response, settling_time
+from baxter_nash.analysis.coupled_riccati import solve_nash_care
+from baxter_nash.analysis.games import integral_game
 
 SDK_TOLERANCE_RAD = np.deg2rad(0.5)
 PEAK_ERROR_RAD = 0.05

@@ -10,8 +10,8 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg.lapack import dtrsyl
 
-from .lq_game import LQGame
-from .solution import SolverAttemptError, spectral_abscissa
+from baxter_nash.analysis.lq_game import LQGame
+from baxter_nash.analysis.solution import SolverAttemptError, spectral_abscissa
 
 
 def lyapunov_solver(Acl):

@@ -16,9 +16,9 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .lq_game import LQGame
-from .lyapunov import lyapunov_solver
-from .solution import SolverAttemptError, accepted_tolerance
+from baxter_nash.analysis.lq_game import LQGame
+from baxter_nash.analysis.lyapunov import lyapunov_solver
+from baxter_nash.analysis.solution import SolverAttemptError, accepted_tolerance
 
 DENSE_LIMIT = 600     # unknowns N n(n+1)/2 up to which the Newton system is dense
 CHORD_BELOW = 1e-2    # relative residual below which the Jacobian is reused

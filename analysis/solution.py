@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .lq_game import LQGame
+from baxter_nash.analysis.lq_game import LQGame
 
 
 class NashSolveError(RuntimeError):

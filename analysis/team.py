@@ -7,10 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .games import team_weights
-from .lq_game import LQGame
-from .lyapunov import policy_evaluation
-from .solution import ConstantGains
+from baxter_nash.analysis.games import team_weights
+from baxter_nash.analysis.lq_game import LQGame
+from baxter_nash.analysis.lyapunov import policy_evaluation
+from baxter_nash.analysis.solution import ConstantGains
 
 
 @dataclass

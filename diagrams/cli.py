@@ -49,7 +49,7 @@ def _nash_overrides(args):
 
 def _scenario(args):
     """The scenario of --config (default: every default) with the command-line overrides."""
-    from diagrams import Nash, Scenario, load_scenario
+    from baxter_nash.diagrams import Nash, Scenario, load_scenario
     cfg = load_scenario(args.config) if getattr(args, "config", None) else Scenario()
     top = {k: getattr(args, k) for k in ("duration", "seed") if getattr(args, k, None) is not None}
     nash = _nash_overrides(args)
@@ -98,16 +98,16 @@ def cmd_run(args):
 
 def _run_scenario(cfg, out, overwrite, no_replay):
     """Simulate a validated scenario and write every output of `run` into out."""
-    from diagrams import build_closed_loop, run_loop
-    from diagrams.metrics import compute_metrics
-    from diagrams.output_dir import StagedOutput
-    from diagrams.simulate import add_ideal_run
-    from diagrams.outputs import write_outputs
+    from baxter_nash.diagrams import build_closed_loop, run_loop
+    from baxter_nash.diagrams.run.metrics import compute_metrics
+    from baxter_nash.diagrams.run.output_dir import StagedOutput
+    from baxter_nash.diagrams.run.simulate import add_ideal_run
+    from baxter_nash.diagrams.run.outputs import write_outputs
 
     with StagedOutput(out, overwrite) as staged:
         meshcat = None
         if not no_replay:
-            from diagrams import replay
+            from baxter_nash.diagrams.loop import replay
             meshcat = replay.start_meshcat()
         print(f"baxter-nash run: {type(cfg.controller).__name__}"
               f"{' on the twin' if cfg.hardware else ''}, {cfg.duration} s", flush=True)
@@ -190,7 +190,7 @@ def _campaign_one_run(plan, args):
 
 
 def _campaign_interrupted(exc, plan, out):
-    from diagrams.campaign_store import read_results
+    from baxter_nash.diagrams.campaign.store import read_results
     try:
         saved = len(read_results(out))
     except Exception:
@@ -202,7 +202,7 @@ def _campaign_interrupted(exc, plan, out):
 
 
 def _campaign_report(plan, result, out):
-    from diagrams.campaign_summary import outcome_table
+    from baxter_nash.diagrams.campaign.summary import outcome_table
     for t in outcome_table(plan, result.rows):
         print(f"  {t['controller']}: {t['ok']} / {t['runs']} ok, {t['within']} within "
               f"{plan.campaign.tolerance_rad:g} rad, {t['unstable']} unstable, {t['limits']} "
@@ -218,9 +218,9 @@ def _campaign_report(plan, result, out):
 
 def cmd_campaign(args):
     _require_campaign_packages()
-    from diagrams.campaign import load_campaign
-    from diagrams.campaign_run import run_campaign
-    from diagrams.campaign_summary import write_summary
+    from baxter_nash.diagrams.campaign.plan import load_campaign
+    from baxter_nash.diagrams.campaign.run import run_campaign
+    from baxter_nash.diagrams.campaign.summary import write_summary
 
     _check_campaign_options(args)
     plan = load_campaign(args.file)
@@ -242,8 +242,8 @@ def cmd_campaign(args):
 
 
 def cmd_stability(args):
-    from diagrams.output_dir import StagedOutput
-    from diagrams.stability_report import format_report, stability_report, write_report
+    from baxter_nash.diagrams.run.output_dir import StagedOutput
+    from baxter_nash.diagrams.stability.report import format_report, stability_report, write_report
 
     cfg = _scenario(args)
     with StagedOutput(args.out, args.overwrite, kind="file") as staged:
@@ -256,9 +256,9 @@ def cmd_stability(args):
 
 
 def cmd_solve(args):
-    from diagrams import Nash
-    from diagrams import solve_report as sr
-    from diagrams.departures import game_departures
+    from baxter_nash.diagrams import Nash
+    from baxter_nash.diagrams.stability import solve_report as sr
+    from baxter_nash.diagrams.run.departures import game_departures
 
     game, label, labels = sr.game_of_args(args)
     report, sol = sr.solve_report(game, args.method, args.tol, args.max_iter, args.equilibria)
@@ -273,8 +273,8 @@ def cmd_solve(args):
 
 
 def cmd_compare(args):
-    from diagrams import compare
-    from diagrams.output_dir import StagedOutput
+    from baxter_nash.diagrams.studies import compare
+    from baxter_nash.diagrams.run.output_dir import StagedOutput
 
     cmp = compare.load_comparison(args.config)
     with StagedOutput(args.out, args.overwrite) as staged:
@@ -300,7 +300,7 @@ def cmd_compare(args):
 
 def cmd_info(args):
     from pydrake.multibody.plant import MultibodyPlant
-    import models
+    from baxter_nash import models
 
     plant = MultibodyPlant(0.0)
     arm = models.add_baxter_arm(plant)
@@ -425,11 +425,11 @@ def _on_signal(signum, frame):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    from analysis import GameSpecError, IndefiniteWeightWarning, NashSolveError
-    from diagrams import ConfigError, PlanningError
-    from diagrams.output_dir import OutputError
-    from diagrams.simulate import SimulationError
-    from models import ModelFileError
+    from baxter_nash.analysis import GameSpecError, IndefiniteWeightWarning, NashSolveError
+    from baxter_nash.diagrams import ConfigError, PlanningError
+    from baxter_nash.diagrams.run.output_dir import OutputError
+    from baxter_nash.diagrams.run.simulate import SimulationError
+    from baxter_nash.models import ModelFileError
 
     warnings.simplefilter("ignore", IndefiniteWeightWarning)
     _quiet_drake()

@@ -17,13 +17,13 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
-import models
+from baxter_nash import models
 
-from .controllers import CONTROLLERS, Controller, Nash
-from .contact import Grasp
-from .controllers.nash import check_number
-from .hardware import Hardware
-from .yaml_schema import ConfigError, dump_typed, load_typed, read_text
+from baxter_nash.diagrams.controllers import CONTROLLERS, Controller, Nash
+from baxter_nash.diagrams.world.contact import Grasp
+from baxter_nash.diagrams.controllers.nash import check_number
+from baxter_nash.diagrams.hardware.config import Hardware
+from baxter_nash.diagrams.config.yaml_schema import ConfigError, dump_typed, load_typed, read_text
 
 WORLDS = ("welded", "contact")
 MASS_SCALE_RANGE = (0.01, 100.0)

@@ -232,7 +232,7 @@ class GripperDescription:
 
 
 def _gripper():
-    from . import generate as g
+    from baxter_nash.models import generate as g
     return GripperDescription(url=GRIPPER_URL, finger_joints=("left_finger_joint",
                                                               "right_finger_joint"),
                               tcp_offset=g.TCP_Z, stroke=g.FINGER_STROKE,

@@ -7,8 +7,8 @@ per-run overhead against bare simulate calls (diagrams.campaign_bench), as JSON.
 
 import argparse
 
-from diagrams.campaign_bench import bench_campaign
-from diagrams.outputs import write_json
+from baxter_nash.diagrams.studies.campaign_bench import bench_campaign
+from baxter_nash.diagrams.run.outputs import write_json
 
 
 def main():

@@ -6,7 +6,7 @@ Usage: python scripts/bench_riccati.py [--repeats 30] [--sizes 7 14 28 56] [--pl
 import argparse
 import warnings
 
-from analysis import bench, games, paper
+from baxter_nash.analysis import bench, games, paper
 
 
 def main(argv=None):

@@ -8,12 +8,12 @@ repetitions, the ratios, the controller step, the build and the start-up time, a
 import argparse
 import warnings
 
-from analysis import IndefiniteWeightWarning
-from diagrams import load_scenario
-from diagrams.controllers import Nash
-from diagrams.outputs import write_json
-from diagrams.performance import benchmark
-from diagrams.scenario import Scenario
+from baxter_nash.analysis import IndefiniteWeightWarning
+from baxter_nash.diagrams import load_scenario
+from baxter_nash.diagrams.controllers import Nash
+from baxter_nash.diagrams.run.outputs import write_json
+from baxter_nash.diagrams.studies.performance import benchmark
+from baxter_nash.diagrams.scenario import Scenario
 
 
 def main():

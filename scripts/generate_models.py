@@ -2,7 +2,7 @@
 
 import argparse
 
-from models.generate import TABLE, write_models
+from baxter_nash.models.generate import TABLE, write_models
 
 
 def main(argv=None):

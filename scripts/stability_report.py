@@ -2,7 +2,7 @@
 
 import sys
 
-from diagrams.cli import main
+from baxter_nash.diagrams.cli import main
 
 if __name__ == "__main__":
     sys.exit(main(["stability", *sys.argv[1:]]))

@@ -10,8 +10,8 @@ import argparse
 import json
 import sys
 
-from diagrams import load_scenario
-from diagrams import twin_effects as te
+from baxter_nash.diagrams import load_scenario
+from baxter_nash.diagrams.studies import twin_effects as te
 
 
 def main(argv=None):

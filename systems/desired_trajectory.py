@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pydrake.systems.primitives import TrajectorySource
 
-from .joint_trajectory import SmoothJointTrajectory
+from baxter_nash.systems.joint_trajectory import SmoothJointTrajectory
 
 
 class DesiredTrajectory(TrajectorySource):

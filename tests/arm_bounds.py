@@ -6,7 +6,7 @@ import numpy as np
 def acceleration_budget(plant, arm, share=1.0, samples=300, seed=0):
     """Per joint, share of the effort limit over the largest mass-matrix row sum seen at
     `samples` random postures within the limits (rad/s^2)."""
-    import models
+    from baxter_nash import models
     ctx = plant.CreateDefaultContext()
     lim = models.arm_limits(plant, arm)
     rng = np.random.default_rng(seed)

@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams import cli
-from diagrams.campaign import load_campaign
-from diagrams.campaign_run import run_campaign
-from diagrams.campaign_store import TIMING, read_results
-from diagrams.scenario import dump_scenario
-from diagrams.yaml_schema import ConfigError
+from baxter_nash.diagrams import cli
+from baxter_nash.diagrams.campaign.plan import load_campaign
+from baxter_nash.diagrams.campaign.run import run_campaign
+from baxter_nash.diagrams.campaign.store import TIMING, read_results
+from baxter_nash.diagrams.scenario import dump_scenario
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
 
 BIN = Path(sys.executable).parent
 

@@ -6,7 +6,7 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from diagrams import cli
+from baxter_nash.diagrams import cli
 
 
 def run_cli(capsys, *argv):
@@ -121,7 +121,7 @@ def test_non_empty_output_directory_needs_overwrite(capsys, tmp_path):
 
 
 def test_replay_failure_leaves_nothing_half_written(capsys, tmp_path, monkeypatch):
-    from diagrams import replay
+    from baxter_nash.diagrams.loop import replay
 
     def broken(*args, **kwargs):
         raise OSError(28, "No space left on device")

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-import analysis as an
-import diagrams
-import models
-from diagrams import ArmModel, Hardware, InverseDynamicsPD, Nash, Scenario
-from systems import SmoothJointTrajectory
+from baxter_nash import analysis as an
+from baxter_nash import diagrams
+from baxter_nash import models
+from baxter_nash.diagrams import ArmModel, Hardware, InverseDynamicsPD, Nash, Scenario
+from baxter_nash.systems import SmoothJointTrajectory
 
 
 @pytest.fixture(scope="module")
@@ -173,7 +173,7 @@ def test_metrics_schema(paper_run, tmp_path):
     assert m["closed_loop_spectral_abscissa"]["actual"] == m["closed_loop_spectral_abscissa"]["design"]
     assert m["time_saturated_s"] == 0.0 and m["status"]["status"] == "ok"
     assert m["versions"]["drake"].startswith("1.")
-    from diagrams.outputs import write_outputs
+    from baxter_nash.diagrams.run.outputs import write_outputs
     paths = write_outputs(paper_run, tmp_path)
     data = np.load(paths[1])
     assert data["q"].shape == paper_run.q.shape and "u2" in data.files

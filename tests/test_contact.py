@@ -6,12 +6,13 @@ import json
 import numpy as np
 import pytest
 
-import diagrams
-import models
-from diagrams import ArmModel, Nash, Scenario, cli
-from diagrams import equilibrium as eq
-from diagrams.simulate import ideal_of
-from models import generate as scene
+from baxter_nash import diagrams
+from baxter_nash import models
+from baxter_nash.diagrams import ArmModel, Nash, Scenario
+from baxter_nash.diagrams import cli
+from baxter_nash.diagrams.stability import equilibrium as eq
+from baxter_nash.diagrams.run.simulate import ideal_of
+from baxter_nash.models import generate as scene
 
 PICK = "scenarios/pick_and_place.yaml"
 

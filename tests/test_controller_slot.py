@@ -8,9 +8,10 @@ import pytest
 from pydrake.systems.controllers import InverseDynamics, PidController
 from pydrake.systems.primitives import Adder, Demultiplexer
 
-import diagrams
-from diagrams import Scenario, cli
-from diagrams.controllers import ControllerOutputs
+from baxter_nash import diagrams
+from baxter_nash.diagrams import Scenario
+from baxter_nash.diagrams import cli
+from baxter_nash.diagrams.controllers import ControllerOutputs
 
 
 @dataclasses.dataclass
@@ -50,8 +51,8 @@ class SpringsAndGravity:
 
 
 def constant_home():
-    import models
-    from systems import SmoothJointTrajectory
+    from baxter_nash import models
+    from baxter_nash.systems import SmoothJointTrajectory
     return SmoothJointTrajectory.constant(models.ARM.home)
 
 

@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlant
 
-import analysis as an
-import diagrams
-import models
-from analysis import games, integral_design
-from analysis.alpha_choice import sampled_response
-from diagrams import (ArmModel, InverseDynamicsPD, Nash, NashIntegral, PDGravity, Scenario,
-                      TeamLQR, cli)
-from diagrams import compare
-from diagrams.controllers import pd_gravity
-from systems import SmoothJointTrajectory
+from baxter_nash import analysis as an
+from baxter_nash import diagrams
+from baxter_nash import models
+from baxter_nash.analysis import games, integral_design
+from baxter_nash.analysis.alpha_choice import sampled_response
+from baxter_nash.diagrams import ArmModel, InverseDynamicsPD, Nash, NashIntegral, PDGravity, Scenario, TeamLQR
+from baxter_nash.diagrams import cli
+from baxter_nash.diagrams.studies import compare
+from baxter_nash.diagrams.controllers import pd_gravity
+from baxter_nash.systems import SmoothJointTrajectory
 from arm_bounds import acceleration_budget
 
 HEAVY = ArmModel(mass_scale=1.2, payload_kg=1.0)
@@ -216,10 +216,10 @@ def test_drakes_idc_linearises_to_the_nash_design_once_its_unused_integral_is_le
     nothing (a zero column of A), so Drake's Linearize of the matched IDC loop, without
     it, has exactly the Nash design's eigenvalues."""
     import dataclasses
-    from analysis import linearization as lin
-    from diagrams import equilibrium as eq
-    from diagrams.controllers import InverseDynamicsPD, Nash
-    from diagrams.scenario import Scenario
+    from baxter_nash.analysis import linearization as lin
+    from baxter_nash.diagrams.stability import equilibrium as eq
+    from baxter_nash.diagrams.controllers import InverseDynamicsPD, Nash
+    from baxter_nash.diagrams.scenario import Scenario
     nash = Scenario(controller=Nash(preset="paper"))
     idc = dataclasses.replace(nash, controller=InverseDynamicsPD(matched=Nash(preset="paper")))
     loop, ctx, _ = eq.equilibrium_loop(idc)
@@ -235,7 +235,7 @@ def test_drakes_idc_linearises_to_the_nash_design_once_its_unused_integral_is_le
 def test_drakes_idc_has_the_nash_designs_mass_margin():
     """Followed on the sagging branch (its unused integral drifting there), the matched
     IDC loop loses stability at the same true-arm mass as the Nash loop."""
-    from diagrams import equilibrium as eq
+    from baxter_nash.diagrams.stability import equilibrium as eq
     nash = Scenario(controller=Nash(preset="paper"))
     idc = dataclasses.replace(nash, controller=InverseDynamicsPD(matched=Nash(preset="paper")))
     limits = [eq.margin(lambda v, s=s: eq.with_plant(s, mass_scale=v), 1.0, 64.0, "geometric")
@@ -257,5 +257,5 @@ def test_a_stiff_nash_integral_tracks_within_the_sdk_tolerance_on_the_twin(measu
     measured("stiff NashIntegral on the twin: worst RMS after settling (rad)", max(rms.values()))
     assert run.status.ok and max(rms.values()) < integral_design.SDK_TOLERANCE_RAD, rms
     design = run.loop.controller.design
-    from analysis import sampled
+    from baxter_nash.analysis import sampled
     assert sampled.continuous_delay_margin(design.A, design.B, design.K) > 0.005

@@ -8,8 +8,8 @@ import scipy.linalg as sla
 from scipy.optimize import brentq
 from pydrake.systems.controllers import LinearQuadraticRegulator
 
-import analysis as an
-from analysis import games
+from baxter_nash import analysis as an
+from baxter_nash.analysis import games
 
 
 def scalar_game(a, q1, q2, r11, r22, r12, r21, **kw):
@@ -99,7 +99,7 @@ def test_scalar_game_with_three_equilibria_exact_and_by_scan():
 
 def test_never_returns_a_non_stabilising_solution():
     g = scalar_game(*THREE)
-    from analysis.equilibria import _scalar_two_player_candidates
+    from baxter_nash.analysis.equilibria import _scalar_two_player_candidates
     s1, s2 = 1 / THREE[3], 1 / THREE[4]
     bad = [(p1, p2) for p1, p2 in _scalar_two_player_candidates(g)
            if THREE[0] - s1 * p1 - s2 * p2 > 0]
@@ -274,7 +274,7 @@ def test_search_finds_the_paper_equilibrium_and_continues_from_it():
 
 
 def test_krylov_newton_agrees_with_dense_newton(monkeypatch):
-    from analysis import bench, newton
+    from baxter_nash.analysis import bench, newton
     g = bench.scaled_game(9, 3)
     dense = an.solve_nash_care(g, method="newton")
     monkeypatch.setattr(newton, "DENSE_LIMIT", 0)

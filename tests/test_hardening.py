@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams import cli
+from baxter_nash.diagrams import cli
 
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parents[1]
@@ -140,7 +140,7 @@ def test_an_interrupted_run_leaves_nothing_behind(work, signum):
 
 
 def test_stability_out_follows_the_run_rules(capsys, work, monkeypatch):
-    from diagrams import stability_report as sr
+    from baxter_nash.diagrams.stability import report as sr
     existing = work / "report.json"
     existing.write_text("{}")
 
@@ -222,7 +222,7 @@ def test_bad_files_and_counts_are_one_line_and_exit_2(capsys, work):
 
 @pytest.mark.parametrize("text", ["", "\n\n", "# only a comment\n", "---\n"])
 def test_an_empty_or_comment_only_config_means_all_defaults(tmp_path, text):
-    from diagrams import Scenario, dump_scenario, load_scenario
+    from baxter_nash.diagrams import Scenario, dump_scenario, load_scenario
     path = write(tmp_path / "empty.yaml", text)
     assert dump_scenario(load_scenario(path)) == dump_scenario(Scenario())
 
@@ -362,12 +362,12 @@ def test_the_solver_target_is_settable_and_relative_to_the_conditioning(capsys, 
     assert cert["relative_residual"] <= cert["tolerance"]
     config = write(work / "tight.yaml", "controller: !Nash {tolerance: 1.0e-6, "
                    "max_iterations: 1}\n")
-    from diagrams import load_scenario
+    from baxter_nash.diagrams import load_scenario
     nash = load_scenario(config).controller
     assert (nash.tolerance, nash.max_iterations) == (1e-6, 1)
     assert_fails_cleanly(capsys, work, ["solve", "--method", "newton", "--max-iter", "1"],
                          ["no stabilising solution"])
-    import analysis
+    from baxter_nash import analysis
     real = analysis.certify_nash
 
     def failing(*args, **kwargs):
@@ -379,7 +379,7 @@ def test_the_solver_target_is_settable_and_relative_to_the_conditioning(capsys, 
 
 
 def test_equilibria_are_merged_when_numerically_equal(capsys):
-    from analysis import find_equilibria, games, same_equilibrium
+    from baxter_nash.analysis import find_equilibria, games, same_equilibrium
     game = games.preset_game("default")
     found = find_equilibria(game, n_starts=8)
     again = find_equilibria(game, n_starts=24, seed=3)
@@ -457,9 +457,11 @@ def test_the_command_line_is_quiet_documented_and_versioned(capsys, work):
 
 
 def test_every_figure_panel_has_tick_labels(monkeypatch, tmp_path):
-    from diagrams import figures, load_scenario
-    from diagrams.simulate import simulate_with_ideal
-    from diagrams import campaign_summary, compare_figures
+    from baxter_nash.diagrams import load_scenario
+    from baxter_nash.diagrams.run import figures
+    from baxter_nash.diagrams.run.simulate import simulate_with_ideal
+    from baxter_nash.diagrams.campaign import summary as campaign_summary
+    from baxter_nash.diagrams.studies import compare_figures
     seen = []
     real = figures._save
 

@@ -4,7 +4,7 @@
 import numpy as np
 import pytest
 
-import analysis as an
+from baxter_nash import analysis as an
 
 
 def good(n=2):

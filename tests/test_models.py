@@ -9,8 +9,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
 
-import models
-from models import generate
+from baxter_nash import models
+from baxter_nash.models import generate
 
 with open(models.MODELS_DIR / "baxter_left_arm.toml", "rb") as f:
     TABLE = tomllib.load(f)

@@ -5,10 +5,10 @@ import pytest
 import scipy.linalg as sla
 from pydrake.multibody.plant import MultibodyPlant
 
-import analysis as an
-import models
-from analysis import games, paper
-from analysis.alpha_choice import choose_alpha
+from baxter_nash import analysis as an
+from baxter_nash import models
+from baxter_nash.analysis import games, paper
+from baxter_nash.analysis.alpha_choice import choose_alpha
 from arm_bounds import acceleration_budget
 
 

@@ -8,10 +8,10 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-import diagrams
-from diagrams import replay
-from diagrams.task import block_pose
-from models import generate as scene
+from baxter_nash import diagrams
+from baxter_nash.diagrams.loop import replay
+from baxter_nash.diagrams.loop.task import block_pose
+from baxter_nash.models import generate as scene
 
 
 @pytest.fixture(scope="module")

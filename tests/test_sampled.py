@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-import analysis as an
-from analysis import games, sampled
+from baxter_nash import analysis as an
+from baxter_nash.analysis import games, sampled
 
 
 def pd_double_integrator(kp, kd):

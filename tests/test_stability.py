@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-import models
-from analysis import continuation, linearization as st
-from diagrams import ArmModel, Nash, Scenario
-from diagrams import equilibrium as eq
-from diagrams import stability_report as ds
+from baxter_nash import models
+from baxter_nash.analysis import continuation, linearization as st
+from baxter_nash.diagrams import ArmModel, Nash, Scenario
+from baxter_nash.diagrams.stability import equilibrium as eq
+from baxter_nash.diagrams.stability import report as ds
 
 
 _REPORTS = {}
@@ -185,8 +185,8 @@ def test_the_margin_stops_where_the_branch_first_leaves_the_joint_limits(measure
     holding equilibrium leaves E1's lower limit at a mass scale of 1.10 (and a solver
     started from there later finds another equilibrium, far away, inside the limits); the
     adaptive margin must end at that first exit, not jump past it."""
-    import diagrams
-    from diagrams.scenario import as_welded
+    from baxter_nash import diagrams
+    from baxter_nash.diagrams.scenario import as_welded
     welded = as_welded(diagrams.load_scenario("scenarios/pick_and_place.yaml"))
     assert welded.world == "welded" and welded.plant.with_gripper
     mass = lambda v: eq.with_plant(welded, mass_scale=v)   # noqa: E731

@@ -9,14 +9,15 @@ import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlantConfig
 
-import diagrams
-import models
-from analysis import linearization as lin
-from analysis import sampled
-from diagrams import ArmModel, Hardware, Nash, Scenario, cli
-from diagrams import equilibrium as eq
-from diagrams import sampled_stability as ss
-from systems import SmoothJointTrajectory
+from baxter_nash import diagrams
+from baxter_nash import models
+from baxter_nash.analysis import linearization as lin
+from baxter_nash.analysis import sampled
+from baxter_nash.diagrams import ArmModel, Hardware, Nash, Scenario
+from baxter_nash.diagrams import cli
+from baxter_nash.diagrams.stability import equilibrium as eq
+from baxter_nash.diagrams.stability import sampled as ss
+from baxter_nash.systems import SmoothJointTrajectory
 
 
 def discrete(step):
@@ -261,7 +262,7 @@ def test_the_robots_own_compensation_decides_whether_a_heavier_arm_sags(measured
     """Issue 10's prototype finding: with the robot's gravity compensation calibrated on the
     true arm a 10 % heavier arm with 0.3 kg tracks within a band; from the nominal model
     the paper's soft gains let it sag by over a radian."""
-    from diagrams import twin_effects as te
+    from baxter_nash.diagrams.studies import twin_effects as te
     cases = list(te.prototype_scenarios(diagrams.load_scenario("scenarios/baxter_twin.yaml"))
                  .items())
     calibrated, nominal = (te.prototype_row(label, s) for label, s in cases[-2:])

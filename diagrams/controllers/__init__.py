@@ -2,12 +2,12 @@
 
 import typing
 
-from .base import ControllerInputs, ControllerOutputs, GameSetup
-from .inverse_dynamics_pd import InverseDynamicsPD
-from .nash import GameWeights, Nash
-from .nash_integral import NashIntegral
-from .pd_gravity import PDGravity
-from .team_lqr import TeamLQR
+from baxter_nash.diagrams.controllers.base import ControllerInputs, ControllerOutputs, GameSetup
+from baxter_nash.diagrams.controllers.inverse_dynamics_pd import InverseDynamicsPD
+from baxter_nash.diagrams.controllers.nash import GameWeights, Nash
+from baxter_nash.diagrams.controllers.nash_integral import NashIntegral
+from baxter_nash.diagrams.controllers.pd_gravity import PDGravity
+from baxter_nash.diagrams.controllers.team_lqr import TeamLQR
 
 CONTROLLERS = (Nash, NashIntegral, TeamLQR, InverseDynamicsPD, PDGravity)
 Controller = typing.Union[CONTROLLERS]

@@ -16,8 +16,8 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import OutputPort
 
-from analysis import LQGame, NashDRESolution, NashSolution
-from systems import SmoothJointTrajectory
+from baxter_nash.analysis import LQGame, NashDRESolution, NashSolution
+from baxter_nash.systems import SmoothJointTrajectory
 
 
 @dataclass

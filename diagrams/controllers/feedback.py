@@ -15,10 +15,9 @@ import numpy as np
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
-from systems import (AccelerationCommand, DesiredTrajectory, NashPlayer, ScheduledNashPlayer,
-                     StatePredictor, TrackingError)
+from baxter_nash.systems import AccelerationCommand, DesiredTrajectory, NashPlayer, ScheduledNashPlayer, StatePredictor, TrackingError
 
-from .base import ControllerInputs
+from baxter_nash.diagrams.controllers.base import ControllerInputs
 
 
 def add_tracking_error(builder, inputs, alpha, name="tracking_error"):
@@ -113,7 +112,7 @@ def compensate_latency(builder, inputs):
 def add_game_controller(builder, inputs, game, solution, alpha, latency_compensation=False):
     """The paper's loop for any linear-feedback game solution (Nash or team): the error,
     one player per input, the computed-torque law; returns its ControllerOutputs."""
-    from .base import GameSetup, initial_error
+    from baxter_nash.diagrams.controllers.base import GameSetup, initial_error
 
     seen = compensate_latency(builder, inputs) if latency_compensation else None
     acting = seen.inputs if seen else inputs
@@ -130,7 +129,7 @@ def add_game_controller(builder, inputs, game, solution, alpha, latency_compensa
 def game_outputs(inputs, torque, e_port, players, setup):
     """A game controller's ControllerOutputs: its torque, the error its players act on
     and their inputs as logs, its game set-up, and its linear design at t = 0."""
-    from .base import ControllerOutputs, LinearDesign
+    from baxter_nash.diagrams.controllers.base import ControllerOutputs, LinearDesign
     game, solution = setup.game, setup.solution
     logs = {"e": e_port, **{f"u{i + 1}": p.u for i, p in enumerate(players)}}
     return ControllerOutputs(torque=torque, logs=logs, game=setup,

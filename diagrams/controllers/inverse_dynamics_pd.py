@@ -8,9 +8,9 @@ import numpy as np
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.primitives import Demultiplexer
 
-from ..yaml_schema import ConfigError
-from .base import ControllerOutputs, pd_design
-from .nash import Nash, check_number, validate_borrowed_game
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
+from baxter_nash.diagrams.controllers.base import ControllerOutputs, pd_design
+from baxter_nash.diagrams.controllers.nash import Nash, check_number, validate_borrowed_game
 
 
 def check_gains(name, values, n, allow_zero=True):

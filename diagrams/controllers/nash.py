@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-import analysis as an
-from analysis import games, paper
+from baxter_nash import analysis as an
+from baxter_nash.analysis import games, paper
 
-from ..yaml_schema import ConfigError
-from .feedback import add_game_controller
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
+from baxter_nash.diagrams.controllers.feedback import add_game_controller
 
 ALPHA_MAX = 25.0        # rad/s; larger alpha gives gains the integrator cannot follow
 

@@ -8,15 +8,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
-import analysis as an
-from analysis import games, integral_design
-from systems import ErrorIntegrator
+from baxter_nash import analysis as an
+from baxter_nash.analysis import games, integral_design
+from baxter_nash.systems import ErrorIntegrator
 
-from ..gravity import add_plus_gravity
-from ..yaml_schema import ConfigError
-from .base import GameSetup, initial_error
-from .feedback import add_computed_torque, add_players, add_tracking_error, game_outputs
-from .nash import Nash, check_number, validate_borrowed_game
+from baxter_nash.diagrams.controllers.gravity import add_plus_gravity
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
+from baxter_nash.diagrams.controllers.base import GameSetup, initial_error
+from baxter_nash.diagrams.controllers.feedback import add_computed_torque, add_players, add_tracking_error, game_outputs
+from baxter_nash.diagrams.controllers.nash import Nash, check_number, validate_borrowed_game
 
 _SOLVED = {}
 

@@ -8,13 +8,13 @@ import numpy as np
 from pydrake.systems.controllers import PidController
 from pydrake.systems.primitives import Demultiplexer
 
-import models
+from baxter_nash import models
 
-from ..gravity import add_plus_gravity
-from ..yaml_schema import ConfigError
-from .base import ControllerOutputs, pd_design
-from .inverse_dynamics_pd import check_gains
-from .nash import Nash, validate_borrowed_game
+from baxter_nash.diagrams.controllers.gravity import add_plus_gravity
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
+from baxter_nash.diagrams.controllers.base import ControllerOutputs, pd_design
+from baxter_nash.diagrams.controllers.inverse_dynamics_pd import check_gains
+from baxter_nash.diagrams.controllers.nash import Nash, validate_borrowed_game
 
 # Rethink's baxter_examples cfg/JointSpringsExample.cfg (../shared/reference).
 RETHINK_STIFFNESS = (10.0, 15.0, 5.0, 5.0, 3.0, 2.0, 1.5)     # N m / rad

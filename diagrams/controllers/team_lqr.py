@@ -2,10 +2,10 @@
 
 from dataclasses import dataclass, field
 
-from analysis import team
+from baxter_nash.analysis import team
 
-from .feedback import add_game_controller
-from .nash import Nash, validate_borrowed_game
+from baxter_nash.diagrams.controllers.feedback import add_game_controller
+from baxter_nash.diagrams.controllers.nash import Nash, validate_borrowed_game
 
 _SOLVED = {}
 

@@ -1,0 +1,190 @@
+"""Running a campaign on Dask: a LocalCluster with one worker per core by default, or
+an existing cluster's scheduler; the same code path for both.
+
+The client expands the campaign, plans the task once for each distinct plan input
+(`plan_inputs`) and sends the plans to every worker as plain arrays; each run goes to a
+worker as its scenario's YAML text, and the worker builds its own diagram from it (no
+pydrake object crosses a process boundary). A finished run is written at once
+(`ResultStore`); a worker that dies has its runs rescheduled by Dask elsewhere; a run that
+raises is recorded with status `error`.
+"""
+
+import contextlib
+import logging
+import os
+import time
+import traceback
+import warnings
+from dataclasses import dataclass
+
+from baxter_nash.diagrams.campaign.plan import CampaignPlan, dump_campaign
+from baxter_nash.diagrams.campaign.store import CampaignDirectory, ResultStore, flatten, record_session
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
+
+STATUS = {"ok": "ok", "diverged": "unstable", "left_joint_limits": "limits"}
+DROPPED = ("config", "versions", "schema", "joints", "ideal", "status", "controller")
+WORKERS_MAX = 256
+
+
+def run_row(scenario, plan=None):
+    """Simulate one scenario; its results row (status, flattened metrics, wall time).
+    Never raises for a failing run: its status is then `error` with the message."""
+    from baxter_nash.analysis import IndefiniteWeightWarning
+    from baxter_nash.diagrams.run.simulate import simulate
+    start = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IndefiniteWeightWarning)
+            result = simulate(scenario, plan=plan)
+        row = _metrics_row(result.metrics)
+    except Exception as exc:       # the run's failure is its result, not the campaign's
+        row = {"status": "error", "error": f"{type(exc).__name__}: {exc}".splitlines()[0],
+               "error_where": traceback.format_exc(limit=-1).strip().splitlines()[0]}
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
+
+
+def _metrics_row(metrics):
+    s = metrics["status"]
+    row = {"status": STATUS[s["status"]], "status_detail": s["detail"] or None,
+           "status_time_s": s["time_s"], "status_joint": s["joint"]}
+    row.update(flatten({k: v for k, v in metrics.items() if k not in DROPPED}))
+    rms = [v for v in metrics["tracking_error_rms_rad"].values() if v is not None]
+    row["rms_error_rad"] = max(rms) if rms else None
+    for k, (a, b) in enumerate(zip(metrics["cost_final"] or [],
+                                   metrics["cost_predicted_optimum"] or [])):
+        row[f"cost_ratio.{k + 1}"] = a / b if b else None
+    return row
+
+
+def execute(scenario_yaml, plan_arrays):
+    """The worker's task: a run from its scenario's YAML and the plan's arrays."""
+    from baxter_nash.diagrams.scenario import load_scenario_text
+    from baxter_nash.diagrams.loop.task import plan_from_arrays
+    scenario = load_scenario_text(scenario_yaml, "campaign run")
+    return run_row(scenario, None if plan_arrays is None else plan_from_arrays(plan_arrays))
+
+
+def _plans(runs):
+    """{plan inputs: the plan's arrays} for every distinct plan the runs need."""
+    from baxter_nash.diagrams.loop.closed_loop import plan_inputs
+    from baxter_nash.diagrams.loop.task import plan_arrays, plan_pick_and_place
+    return {key: plan_arrays(plan_pick_and_place(*key))
+            for key in sorted({plan_inputs(r.scenario) for r in runs})}
+
+
+def check_cluster_options(workers, scheduler):
+    """ConfigError for a worker count out of range or given with a scheduler."""
+    if scheduler and workers:
+        raise ConfigError("--workers: applies to the local cluster; with --scheduler the "
+                          "cluster's own workers run the campaign")
+    if workers is not None and not 1 <= workers <= WORKERS_MAX:
+        raise ConfigError(f"--workers: {workers} is invalid; give 1 to {WORKERS_MAX}")
+
+
+@contextlib.contextmanager
+def dask_client(workers=None, scheduler=None):
+    """A Dask client: of a new LocalCluster (`workers` processes, default one per core,
+    one thread each) or of the cluster at `scheduler` (an address or scheduler file)."""
+    from dask.distributed import Client, LocalCluster
+    check_cluster_options(workers, scheduler)
+    if scheduler:
+        kind = "scheduler_file" if os.path.isfile(scheduler) else "address"
+        try:
+            client = Client(**{kind: scheduler}, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(f"--scheduler: cannot reach {scheduler}: {exc}") from None
+        with client:
+            yield client
+        return
+    n = workers or os.cpu_count() or 1
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
+@dataclass
+class CampaignResult:
+    rows: list                  # every run's row, by index
+    ran: int                    # runs executed now (the rest were resumed)
+    wall_time_s: float
+    workers: int
+    sessions: list              # every invocation that ran runs (campaign_store.SESSIONS)
+
+
+def _labelled(run, row):
+    return {**row, "index": run.index, "controller": run.label, "point": run.point,
+            "sample": run.sample, **run.values}
+
+
+def _killed_row(exc):
+    return {"status": "error", "error": f"{type(exc).__name__}: {exc}".splitlines()[0],
+            "wall_time_s": None}
+
+
+def _submit(client, runs, plans):
+    from baxter_nash.diagrams.loop.closed_loop import plan_inputs
+    from baxter_nash.diagrams.scenario import dump_scenario
+    shared = {key: client.scatter([arrays], broadcast=True)[0] for key, arrays in plans.items()}
+    return {client.submit(execute, dump_scenario(r.scenario), shared[plan_inputs(r.scenario)],
+                          key=f"baxter-nash-run-{r.index}-{os.getpid()}-{time.time_ns()}",
+                          pure=False): r for r in runs}
+
+
+def _gather(client, futures, store, progress, on_row, total, resumed):
+    from dask.distributed import as_completed
+    done, failed, start = resumed, 0, time.perf_counter()
+    try:
+        for future in as_completed(futures):
+            run = futures.pop(future)
+            try:
+                row = future.result()
+            except Exception as exc:   # the task itself was lost (e.g. KilledWorker)
+                row = _killed_row(exc)
+            row = _labelled(run, row)
+            store.add(row)
+            done += 1
+            failed += row["status"] != "ok"
+            on_row(row)
+            if progress is not None:
+                elapsed = time.perf_counter() - start
+                rate = (done - resumed) / elapsed if elapsed > 0 else 0.0
+                progress(done, total, failed, (total - done) / rate if rate else None)
+    finally:
+        client.cancel(list(futures))
+
+
+def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers=None,
+                 scheduler=None, client=None, progress=None, on_row=None):
+    """Run every run of `plan` not yet in `out` and write the table (see campaign_store).
+
+    client: use this Dask client (tests); else one of `dask_client(workers, scheduler)`.
+    progress(done, total, failed, seconds_left); on_row(row) after each run is written.
+    """
+    runs = plan.runs()
+    if client is None:
+        check_cluster_options(workers, scheduler)
+    directory = CampaignDirectory(out, dump_campaign(plan.campaign), resume, overwrite)
+    start = time.perf_counter()
+    with directory:
+        store = ResultStore(directory.target)
+        done = store.done()
+        todo = [r for r in runs if r.index not in done]
+        plans = _plans(todo)
+        def written(row):
+            directory.keep()
+            if on_row is not None:
+                on_row(row)
+        with (contextlib.nullcontext(client) if client is not None
+              else dask_client(workers, scheduler)) as c:
+            n_workers = len(c.scheduler_info()["workers"])
+            futures = _submit(c, todo, plans)
+            try:
+                _gather(c, futures, store, progress, written, plan.size, len(done))
+            finally:
+                rows = store.close()
+                wall = time.perf_counter() - start
+                sessions = record_session(directory.target, len(rows) - len(done), wall,
+                                          n_workers)
+    return CampaignResult(rows, len(todo), wall, n_workers, sessions)

@@ -1,0 +1,176 @@
+"""The hardware slot's configuration: what stands between the controller and the arm.
+
+Absent (`hardware:` not in the scenario) the controller's torque reaches the ideal arm
+unchanged. Present, each effect is a field, off by default except Baxter's own gravity
+compensation, which the real robot applies whenever it is enabled; computed from the
+true arm it adds nothing but moves g out of the controller's law. The figures of
+scenarios/baxter_twin.yaml, with their sources and assumptions, are in the README.
+
+Timing: a controller sampled at `control_rate_hz` sees the latest published sensor
+sample; where a sensor sample and a control tick fall at the same instant, the tick
+uses the previous sample (Drake updates every discrete state of an instant from the
+values before it), which is the sensor read of one period. Its command reaches the
+joints `command_latency_s` after the tick (`latency_samples` gives the loop's total).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
+
+GRAVITY_COMPENSATION = ("robot", "suppressed")
+GRAVITY_MODELS = ("calibrated", "nominal")
+RATE_MAX_HZ = 1.0e5
+
+
+def _fail(name, value, fix):
+    raise ConfigError(f"{name}: {value!r} is invalid; {fix}")
+
+
+def _number(name, value, low=0.0, high=math.inf, integer=False):
+    kind = int if integer else (int, float)
+    if isinstance(value, bool) or not isinstance(value, kind) or not math.isfinite(value):
+        _fail(name, value, f"give a finite {'integer' if integer else 'number'}")
+    if not (low <= value <= high):
+        _fail(name, value, f"it must lie in [{low:g}, {high:g}]")
+
+
+def _multiple(name, value, period, rate_field):
+    steps = value / period
+    if abs(steps - round(steps)) > 1e-6:
+        _fail(name, value, f"it must be a whole number of {rate_field} periods "
+                           f"({period:g} s), e.g. {max(1, math.ceil(steps)) * period:g} (a "
+                           "command that misses a tick waits for the next)")
+    return int(round(steps))
+
+
+@dataclass
+class Hardware:
+    """Baxter's torque interface, actuators and sensors between controller and arm.
+
+    Torque interface:
+      control_rate_hz: the controller runs sampled at this rate, its command held
+        (ZeroOrderHold); 0: continuous-time controller. Rethink's torque example: 1000.
+      command_latency_s: from a control tick to the torque at the joints
+        (DiscreteTimeDelay), a whole number of control periods.
+      gravity_compensation: "robot" (Baxter's default: the robot adds g(q) to every
+        command, so controllers leave g out of their law) or "suppressed".
+      gravity_model: the robot's own model for it, "calibrated" (the true arm; the
+        robot is calibrated on itself) or "nominal" (the URDF's figures).
+      gravity_model_error: relative error of that model's g (its masses times 1 + this).
+      saturation: clip the torque at the effort limits (N m; Drake's Saturation).
+    Actuators:
+      torque_bandwidth_hz: the series-elastic actuators' torque tracking as a
+        first-order lag of this bandwidth; 0: ideal.
+      coulomb_friction_nm, viscous_friction_nms: per-joint friction unknown to the
+        controller (empty: none); friction_smoothing_rad_s: the Coulomb term's
+        tanh smoothing speed.
+      backlash_rad: per-joint dead band (total play) between link and sensor.
+    Sensing (need sensor_rate_hz > 0):
+      sensor_rate_hz: joint states published at this rate (SDK: 100 by default, up
+        to 800 reliably, 1000 on the motor loop); 0: the controller reads the state.
+      sensor_latency_s: delay after the read, a whole number of sensor periods.
+      encoder_ticks: ticks per revolution of the joint encoders (RotaryEncoders);
+        0: not quantised.
+      position_noise_rad: standard deviation of Gaussian noise on each position
+        (RandomSource, seeded from the scenario's seed).
+      velocity_filter_hz: the velocity estimate is the backward difference of the
+        sampled positions (DiscreteDerivative), low-pass filtered at this cut-off;
+        0: unfiltered.
+    """
+
+    control_rate_hz: float = 0.0
+    command_latency_s: float = 0.0
+    gravity_compensation: str = "robot"
+    gravity_model: str = "calibrated"
+    gravity_model_error: float = 0.0
+    saturation: bool = False
+    torque_bandwidth_hz: float = 0.0
+    coulomb_friction_nm: list[float] = field(default_factory=list)
+    viscous_friction_nms: list[float] = field(default_factory=list)
+    friction_smoothing_rad_s: float = 0.01
+    backlash_rad: list[float] = field(default_factory=list)
+    sensor_rate_hz: float = 0.0
+    sensor_latency_s: float = 0.0
+    encoder_ticks: int = 0
+    position_noise_rad: float = 0.0
+    velocity_filter_hz: float = 0.0
+
+    def validate(self, prefix="hardware", n_joints=7):
+        p = prefix
+        _number(f"{p}.control_rate_hz", self.control_rate_hz, 0.0, RATE_MAX_HZ)
+        _number(f"{p}.command_latency_s", self.command_latency_s, 0.0, 1.0)
+        if self.command_latency_s and not self.control_rate_hz:
+            _fail(f"{p}.command_latency_s", self.command_latency_s,
+                  f"a latency needs a sampled controller; set {p}.control_rate_hz")
+        if self.control_rate_hz:
+            _multiple(f"{p}.command_latency_s", self.command_latency_s, self.control_period,
+                      f"{p}.control_rate_hz")
+        if self.gravity_compensation not in GRAVITY_COMPENSATION:
+            _fail(f"{p}.gravity_compensation", self.gravity_compensation,
+                  f"choose one of {', '.join(GRAVITY_COMPENSATION)}")
+        if self.gravity_model not in GRAVITY_MODELS:
+            _fail(f"{p}.gravity_model", self.gravity_model,
+                  f"choose one of {', '.join(GRAVITY_MODELS)}")
+        _number(f"{p}.gravity_model_error", self.gravity_model_error, -0.5, 0.5)
+        if not isinstance(self.saturation, bool):
+            _fail(f"{p}.saturation", self.saturation, "write true or false")
+        _number(f"{p}.torque_bandwidth_hz", self.torque_bandwidth_hz, 0.0, RATE_MAX_HZ)
+        for name in ("coulomb_friction_nm", "viscous_friction_nms", "backlash_rad"):
+            self._per_joint(f"{p}.{name}", getattr(self, name), n_joints)
+        _number(f"{p}.friction_smoothing_rad_s", self.friction_smoothing_rad_s, 1e-6, 10.0)
+        self._validate_sensing(p)
+        return self
+
+    def _per_joint(self, name, values, n):
+        if not values:
+            return
+        if len(values) != n:
+            _fail(name, values, f"give {n} per-joint values, or [] for none")
+        for k, v in enumerate(values):
+            _number(f"{name}[{k}]", v, 0.0, 1e3)
+
+    def _validate_sensing(self, p):
+        _number(f"{p}.sensor_rate_hz", self.sensor_rate_hz, 0.0, RATE_MAX_HZ)
+        _number(f"{p}.sensor_latency_s", self.sensor_latency_s, 0.0, 1.0)
+        _number(f"{p}.encoder_ticks", self.encoder_ticks, 0, 2**31 - 1, integer=True)
+        _number(f"{p}.position_noise_rad", self.position_noise_rad, 0.0, 1.0)
+        _number(f"{p}.velocity_filter_hz", self.velocity_filter_hz, 0.0, RATE_MAX_HZ)
+        needs = [name for name, on in (("sensor_latency_s", self.sensor_latency_s),
+                                       ("encoder_ticks", self.encoder_ticks),
+                                       ("position_noise_rad", self.position_noise_rad),
+                                       ("velocity_filter_hz", self.velocity_filter_hz),
+                                       ("backlash_rad", any(self.backlash_rad))) if on]
+        if needs and not self.sensor_rate_hz:
+            _fail(f"{p}.{needs[0]}", getattr(self, needs[0]),
+                  f"sensing effects need sampled sensors; set {p}.sensor_rate_hz")
+        if self.sensor_rate_hz:
+            _multiple(f"{p}.sensor_latency_s", self.sensor_latency_s, self.sensor_period,
+                      f"{p}.sensor_rate_hz")
+            if self.velocity_filter_hz and self.velocity_filter_hz >= 0.5 * self.sensor_rate_hz:
+                _fail(f"{p}.velocity_filter_hz", self.velocity_filter_hz,
+                      f"it must be below half the sensor rate ({0.5 * self.sensor_rate_hz:g} Hz)")
+
+    @property
+    def gravity_by_robot(self):
+        return self.gravity_compensation == "robot"
+
+    @property
+    def control_period(self):
+        return 1.0 / self.control_rate_hz if self.control_rate_hz else 0.0
+
+    @property
+    def sensor_period(self):
+        return 1.0 / self.sensor_rate_hz if self.sensor_rate_hz else 0.0
+
+    @property
+    def sensing(self):
+        return self.sensor_rate_hz > 0
+
+    def latency_samples(self):
+        """(measurement age, command delay) in seconds, as the loop realises them: the
+        measured state a control tick uses was sampled this long before the tick (one
+        sensor period for the read, plus sensor_latency_s), and its command acts this
+        long after it."""
+        age = (self.sensor_period + self.sensor_latency_s) if self.sensing else 0.0
+        return age, self.command_latency_s

@@ -1,0 +1,284 @@
+"""The hardware slot's systems: Drake primitives between the controller and the arm.
+
+    command ─► [hold / latency] ─► [+ g(q), robot's model] ─► [Saturation] ─► [SEA lag] ─► arm
+    arm ─► [friction] ─► applied generalized force
+    arm ─► [backlash] ─► [encoders] ─► [+ noise] ─► [sample] ─┬─► q_meas ─┬─► [latency] ─► controller
+                                                    └─► [d/dt, low-pass] ─► v_est ─┘
+
+Each effect is one Drake system (ZeroOrderHold, DiscreteTimeDelay, InverseDynamics in
+gravity-compensation mode with an Adder, Saturation, FirstOrderLowPassFilter or its
+exact discretisation, RotaryEncoders, RandomSource, DiscreteDerivative), or, where Drake
+has none, this project's JointFriction (a LeafSystem) and Backlash (a diagram of Drake
+primitives); each is added only when its field is on.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common import RandomDistribution
+from pydrake.systems.framework import OutputPort
+from pydrake.systems.primitives import (Adder, Demultiplexer, DiscreteDerivative,
+                                        DiscreteTimeDelay, FirstOrderLowPassFilter, Gain,
+                                        LinearSystem, MatrixGain, Multiplexer, RandomSource,
+                                        Saturation,
+                                        ZeroOrderHold)
+from pydrake.systems.sensors import RotaryEncoders
+
+from baxter_nash.systems import Backlash, JointFriction
+
+from baxter_nash.diagrams.controllers.gravity import add_plus_gravity
+from baxter_nash.diagrams.scenario import ArmModel
+from baxter_nash.diagrams.world.welded import TRUE_ARM_STREAM, arm_plant
+
+
+@dataclass
+class CommandPath:
+    """held: the command as the joints receive it (after hold and latency); demanded:
+    plus the robot's gravity compensation; applied: what reaches the plant."""
+
+    held: OutputPort
+    demanded: OutputPort
+    applied: OutputPort
+
+
+def _steps(duration, period):
+    return int(round(duration / period)) if period else 0
+
+
+def delay_stage(h, m, n):
+    """A discrete stage that delays a signal sampled every h by m periods, or None.
+
+    Drake updates every discrete state of an instant from the values before it, so each
+    discrete system in a chain adds a period: a ZeroOrderHold one, a DiscreteTimeDelay
+    of j steps j + 1 (tests/test_twin.py measures the delays)."""
+    if m == 0:
+        return None
+    return ZeroOrderHold(h, n) if m == 1 else DiscreteTimeDelay(h, m - 1, n)
+
+
+def command_hold(h, m, n, plant_step):
+    """The system that holds a command sampled every h and delays it m periods, or None.
+
+    A continuous plant needs the hold, a ZeroOrderHold (no delay: it holds over the
+    period what it samples at its start), or a DiscreteTimeDelay of m steps. A discrete
+    plant stepping at h samples its input itself, so m periods are a `delay_stage`."""
+    if not plant_step:
+        return ZeroOrderHold(h, n) if m == 0 else DiscreteTimeDelay(h, m, n)
+    return delay_stage(h, m, n)
+
+
+def add_command_hold(builder, hardware, command, plant_step):
+    """The controller sampled at the control rate, its command held and delayed."""
+    h = hardware.control_period
+    if not h:
+        return command
+    system = command_hold(h, _steps(hardware.command_latency_s, h), command.size(), plant_step)
+    if system is None:
+        return command
+    hold = builder.AddNamedSystem("command_hold", system)
+    builder.Connect(command, hold.get_input_port())
+    return hold.get_output_port()
+
+
+def robot_gravity_model(hardware, true_arm: ArmModel):
+    """The model the robot computes its gravity compensation from."""
+    base = true_arm if hardware.gravity_model == "calibrated" else ArmModel()
+    return ArmModel(mass_scale=base.mass_scale * (1.0 + hardware.gravity_model_error),
+                    payload_kg=base.payload_kg * (1.0 + hardware.gravity_model_error),
+                    link_perturbation=base.link_perturbation, damping_scale=base.damping_scale)
+
+
+def add_robot_gravity_compensation(builder, hardware, command, state, true_arm, seed,
+                                   gripper_opening=None):
+    """command + g(q), g from the robot's own model (Drake's InverseDynamics in
+    gravity-compensation mode and an Adder, as Drake's simulated iiwa driver does); the
+    robot knows its gripper, not what the gripper holds."""
+    model = robot_gravity_model(hardware, true_arm)
+    stream = TRUE_ARM_STREAM if hardware.gravity_model == "calibrated" else 0
+    plant, _ = arm_plant(model, seed, stream, gripper_opening=gripper_opening)
+    return add_plus_gravity(builder, plant, state, command, "robot_gravity_compensation",
+                            "robot_command")
+
+
+def torque_lag(bandwidth_hz, n, plant_step):
+    """The series-elastic actuators' torque tracking, a first-order lag: continuous, or
+    for a discrete plant its exact discretisation, whose output is the lag's mean over
+    the step (the torque impulse the step receives)."""
+    T = 1.0 / (2.0 * math.pi * bandwidth_hz)
+    if not plant_step:
+        return FirstOrderLowPassFilter(T, n)
+    a = math.exp(-plant_step / T)
+    c = (T / plant_step) * (1.0 - a)
+    I = np.eye(n)
+    return LinearSystem(a * I, (1.0 - a) * I, c * I, (1.0 - c) * I, plant_step)
+
+
+def add_command_path(builder, hardware, command, state, true_arm, effort_limits, seed,
+                     plant_step, gripper_opening=None):
+    """The hardware's way from the controller's command to the arm's actuation."""
+    if hardware is None:
+        return CommandPath(command, command, command)
+    held = add_command_hold(builder, hardware, command, plant_step)
+    demanded = held
+    if hardware.gravity_by_robot:
+        demanded = add_robot_gravity_compensation(builder, hardware, held, state, true_arm,
+                                                  seed, gripper_opening)
+    applied = demanded
+    if hardware.saturation:
+        clip = builder.AddNamedSystem("effort_limits", Saturation(-effort_limits, effort_limits))
+        builder.Connect(applied, clip.get_input_port())
+        applied = clip.get_output_port()
+    if hardware.torque_bandwidth_hz:
+        lag = builder.AddNamedSystem("actuator_torque_lag", torque_lag(
+            hardware.torque_bandwidth_hz, effort_limits.size, plant_step))
+        builder.Connect(applied, lag.get_input_port())
+        applied = lag.get_output_port()
+    return CommandPath(held=held, demanded=demanded, applied=applied)
+
+
+def _arm_velocity_indices(plant, arm):
+    """The arm's velocities' places in the plant's velocity vector."""
+    return plant.GetVelocitiesFromArray(arm, np.arange(plant.num_velocities(), dtype=float)
+                                        ).astype(int)
+
+
+def check_friction_step(coulomb, viscous, smoothing, plant, arm, plant_step, names, q):
+    """ConfigError when a discrete plant would step the friction unstably: it is applied
+    from the state at the start of each step, an explicit Euler step of slope
+    (f_c / v_s + b) / M_kk (at posture q), stable only below 2 / step."""
+    if not plant_step:
+        return
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, arm, q)
+    idx = _arm_velocity_indices(plant, arm)
+    inertia = np.diag(plant.CalcMassMatrix(ctx))[idx]
+    rate = (np.asarray(coulomb) / smoothing + np.asarray(viscous)) / inertia * plant_step
+    if np.any(rate >= 2.0):
+        k = int(np.argmax(rate))
+        from baxter_nash.diagrams.config.yaml_schema import ConfigError
+        raise ConfigError(
+            f"hardware.friction_smoothing_rad_s: {smoothing!r} is too small for the plant "
+            f"step {plant_step:g} s: joint {names[k]}'s friction slope over its inertia is "
+            f"{rate[k] / plant_step:.3g} 1/s, above 2/step; raise it to at least "
+            f"{smoothing * rate[k] / 2 * 1.05:.3g} or lower that joint's friction")
+
+
+def add_friction(builder, hardware, state, plant, arm, plant_step, names, q0):
+    """Joint friction on the plant's applied generalized force input (none: no system)."""
+    if hardware is None or not (any(hardware.coulomb_friction_nm)
+                                or any(hardware.viscous_friction_nms)):
+        return None
+    n = plant.num_velocities(arm)
+    coulomb = hardware.coulomb_friction_nm or [0.0] * n
+    viscous = hardware.viscous_friction_nms or [0.0] * n
+    check_friction_step(coulomb, viscous, hardware.friction_smoothing_rad_s, plant, arm,
+                        plant_step, names, q0)
+    friction = builder.AddNamedSystem("joint_friction", JointFriction(
+        coulomb, viscous, hardware.friction_smoothing_rad_s))
+    builder.Connect(state, friction.state)
+    force = friction.generalized_force
+    if plant.num_velocities() != n:            # the arm's joints among the plant's
+        place = np.zeros((plant.num_velocities(), n))
+        place[_arm_velocity_indices(plant, arm), np.arange(n)] = 1.0
+        scatter = builder.AddNamedSystem("friction_on_the_arm", MatrixGain(place))
+        builder.Connect(force, scatter.get_input_port())
+        force = scatter.get_output_port()
+    builder.Connect(force, plant.get_applied_generalized_force_input_port())
+    return friction.generalized_force
+
+
+def _sensed_positions(builder, hardware, state, n, q0):
+    """The positions as the sensors see them, before sampling: through the backlash,
+    quantised by the encoders, plus noise."""
+    split = builder.AddNamedSystem("true_state", Demultiplexer([n, n]))
+    builder.Connect(state, split.get_input_port())
+    q = split.get_output_port(0)
+    h = hardware.sensor_period
+    if any(hardware.backlash_rad):
+        play = builder.AddNamedSystem("backlash", Backlash(
+            0.5 * np.asarray(hardware.backlash_rad), h, q0))
+        builder.Connect(q, play.position)
+        q = play.sensed_position
+    if hardware.encoder_ticks:
+        enc = builder.AddNamedSystem("encoders", RotaryEncoders([hardware.encoder_ticks] * n))
+        builder.Connect(q, enc.get_input_port())
+        q = enc.get_output_port()
+    if hardware.position_noise_rad:
+        noise = builder.AddNamedSystem("position_noise", RandomSource(
+            RandomDistribution.kGaussian, n, h))
+        sigma = builder.AddNamedSystem("noise_sigma", Gain(hardware.position_noise_rad, n))
+        total = builder.AddNamedSystem("noisy_position", Adder(2, n))
+        builder.Connect(noise.get_output_port(), sigma.get_input_port())
+        builder.Connect(q, total.get_input_port(0))
+        builder.Connect(sigma.get_output_port(), total.get_input_port(1))
+        q = total.get_output_port()
+    return q
+
+
+def velocity_filter(cutoff_hz, n, period):
+    """Exponential smoothing y_k = a y_(k-1) + (1 - a) d_k of the backward difference
+    d_k, a = exp(-2 pi f_c h), as a discrete LinearSystem whose output reads the current
+    input (so it adds no sample of delay)."""
+    a = math.exp(-2.0 * math.pi * cutoff_hz * period)
+    I = np.eye(n)
+    return LinearSystem(a * I, (1.0 - a) * I, a * I, (1.0 - a) * I, period)
+
+
+@dataclass
+class Sensing:
+    """measured: the state [q_meas; v_est] the controller sees; initialize(root
+    context, x0) sets the sensors' memories as if the arm had rested at x0 before."""
+
+    measured: OutputPort
+    initialize: typing.Callable
+
+
+def _rest_at(systems):
+    sample, derivative, delay = systems
+
+    def initialize(root, x0):
+        n = x0.size // 2
+        sample.SetVectorState(sample.GetMyMutableContextFromRoot(root), x0[:n])
+        ctx = derivative.GetMyMutableContextFromRoot(root)
+        ctx.SetDiscreteState(0, x0[:n])
+        ctx.SetDiscreteState(1, x0[:n])
+        if delay is not None:
+            ctx = delay.GetMyMutableContextFromRoot(root)
+            size = ctx.get_discrete_state(0).size()
+            rest = np.concatenate([x0[:n], np.zeros(n)])
+            ctx.SetDiscreteState(0, np.tile(rest, size // rest.size))
+    # A ZeroOrderHold's state is its held value; a DiscreteTimeDelay's its queue.
+    return initialize
+
+
+def add_sensing(builder, hardware, state, n, q0):
+    """The sensors between the arm and the controller (none: the true state)."""
+    if hardware is None or not hardware.sensing:
+        return Sensing(state, lambda root, x0: None)
+    h = hardware.sensor_period
+    q = _sensed_positions(builder, hardware, state, n, q0)
+    sample = builder.AddNamedSystem("joint_state_sample", ZeroOrderHold(h, n))
+    derivative = builder.AddNamedSystem("velocity_estimate", DiscreteDerivative(
+        n, h, suppress_initial_transient=False))
+    builder.Connect(q, sample.get_input_port())
+    builder.Connect(q, derivative.get_input_port())
+    v = derivative.get_output_port()
+    if hardware.velocity_filter_hz:
+        lowpass = builder.AddNamedSystem("velocity_filter", velocity_filter(
+            hardware.velocity_filter_hz, n, h))
+        builder.Connect(v, lowpass.get_input_port())
+        v = lowpass.get_output_port()
+    measured = builder.AddNamedSystem("measured_state", Multiplexer([n, n]))
+    builder.Connect(sample.get_output_port(), measured.get_input_port(0))
+    builder.Connect(v, measured.get_input_port(1))
+    out = measured.get_output_port()
+    delay = delay_stage(h, _steps(hardware.sensor_latency_s, h), 2 * n)
+    if delay is not None:
+        builder.AddNamedSystem("sensor_latency", delay)
+        builder.Connect(out, delay.get_input_port())
+        out = delay.get_output_port()
+    return Sensing(out, _rest_at((sample, derivative, delay)))

@@ -1,0 +1,147 @@
+"""The paper's Figs. 2-6 for a run, and the closed-loop eigenvalues (matplotlib, Agg).
+
+A run on the twin is drawn as the paper draws its experiment: the twin ("experimental",
+blue) over the ideal arm ("simulated", green, the same scenario and seed without the
+hardware slot), the desired trajectory red dashed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from baxter_nash import models
+
+from baxter_nash.diagrams.run.metrics import applied_torque  # noqa: E402
+
+NAMES = models.ARM.short_names
+EXPERIMENTAL, SIMULATED, DESIRED = "tab:blue", "tab:green", "tab:red"
+
+
+def _joint_panels(title, ylabel, n=len(NAMES)):
+    """One panel per joint, two columns, every panel with its own tick labels."""
+    rows = -(-n // 2)
+    fig, axes = plt.subplots(rows, 2, figsize=(11, 2.5 * rows), sharex=True)
+    fig.suptitle(title)
+    axes = axes.ravel()
+    for ax in axes[n:]:
+        ax.axis("off")
+    for k in range(n):
+        axes[k].set_title(NAMES[k])
+        axes[k].set_ylabel(ylabel)
+        axes[k].grid(alpha=0.3)
+        axes[k].tick_params(labelbottom=True)
+        axes[k].set_xlabel("time [s]")
+    return fig, axes[:n]
+
+
+def _runs(result, ideal):
+    """(run, label, colour) pairs, the twin first when there is an ideal run to compare."""
+    if ideal is None:
+        return [(result, "simulated", SIMULATED)]
+    return [(ideal, "simulated (ideal arm)", SIMULATED), (result, "experimental (twin)",
+                                                           EXPERIMENTAL)]
+
+
+def _per_joint_figure(path, title, ylabel, runs, series, extra=None):
+    fig, ax = _joint_panels(title, ylabel)
+    for run, label, colour in runs:
+        y = series(run)
+        for k in range(len(ax)):
+            ax[k].plot(run.t, y[:, k], color=colour, lw=1.0, label=label)
+    if extra:
+        extra(ax)
+    ax[0].legend(loc="best", fontsize=8)
+    return _save(fig, path)
+
+
+def make_figures(result, out_dir, ideal=None):
+    """Write joints.png, errors.png, torques.png, costs.png (and costs_ideal.png with an
+    ideal run), eigenvalues.png; their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = _runs(result, ideal)
+    label = controller_label(result.scenario)
+    lim = result.loop.limits["effort"]
+
+    def desired(ax):
+        for k in range(len(ax)):
+            ax[k].plot(result.t, result.q_des[:, k], "--", color=DESIRED, lw=1.0, label="desired")
+
+    def limits(ax):
+        for k in range(len(ax)):
+            for s in (-1, 1):
+                ax[k].axhline(s * lim[k], color="k", ls=":", lw=1,
+                              label="effort limit" if s == 1 else None)
+    paths = [
+        _per_joint_figure(out / "joints.png", f"Joint trajectories ({label}), cf. paper Fig. 2",
+                          "q [rad]", runs, lambda r: r.q, desired),
+        _per_joint_figure(out / "errors.png", "Tracking errors e1 = q_des - q, cf. paper Fig. 3",
+                          "e1 [rad]", runs, lambda r: r.e1),
+        _per_joint_figure(out / "torques.png", "Joint torques, cf. paper Fig. 4", "tau [N m]",
+                          runs, applied_torque, limits),
+    ]
+    if result.J is not None:
+        title = "Players' costs on the twin, cf. paper Fig. 6" if ideal else \
+            "Players' costs, cf. paper Fig. 5"
+        paths.append(_costs_figure(result, out / "costs.png", title))
+    if ideal is not None and ideal.J is not None:
+        paths.append(_costs_figure(ideal, out / "costs_ideal.png",
+                                   "Players' costs on the ideal arm, cf. paper Fig. 5"))
+    design = result.loop.controller.design
+    if design is not None:
+        game = result.loop.controller.game
+        paths.append(_eigenvalue_figure(design.A_cl, out / "eigenvalues.png",
+                                        game is not None and game.solution.time_varying))
+    return paths
+
+
+def controller_label(scenario):
+    c = scenario.controller
+    name = type(c).__name__
+    preset = getattr(c, "preset", None)
+    if preset is not None and getattr(c, "weights", None) is None:
+        name = f"{name}, {preset} preset"
+    return name + (", on the twin" if scenario.hardware else "")
+
+
+def _costs_figure(result, path, title):
+    fig, axc = plt.subplots(figsize=(8, 5))
+    pred = result.loop.controller.game.predicted_costs()
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i in range(result.J.shape[1]):
+        axc.plot(result.t, result.J[:, i], color=colors[i], label=f"J_{i + 1}(t), player {i + 1}")
+        axc.axhline(pred[i], color=colors[i], ls="--", label=f"optimum 1/2 e0' P_{i + 1} e0")
+    axc.set_xlabel("time [s]")
+    axc.set_ylabel("cost J_i [-]")
+    axc.set_title(title)
+    if result.scenario.hardware:
+        axc.set_yscale("log")
+    axc.grid(alpha=0.3)
+    axc.legend(loc="lower right")
+    return _save(fig, path)
+
+
+def _eigenvalue_figure(A_cl, path, at_t0):
+    w = np.linalg.eigvals(A_cl)
+    fig, axe = plt.subplots(figsize=(6, 5))
+    axe.scatter(w.real, w.imag, marker="x", color="tab:blue", label="eig(A_cl)")
+    axe.axvline(0.0, color="k", lw=1)
+    axe.set_xlabel("Re [1/s]")
+    axe.set_ylabel("Im [1/s]")
+    axe.set_title("Closed-loop eigenvalues of the error system" + (" at t = 0" if at_t0 else ""))
+    axe.grid(alpha=0.3)
+    axe.legend(loc="best")
+    return _save(fig, path)
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

@@ -1,0 +1,249 @@
+"""Run a closed loop: Drake's Simulator with the scenario's SimulatorConfig, a monitor
+that stops a run leaving the joint limits or diverging, and the logs as arrays."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import typing
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common import RandomGenerator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import EventStatus
+
+from baxter_nash import models
+from baxter_nash.analysis import running_costs
+
+from baxter_nash.diagrams.loop.closed_loop import ClosedLoop, build_closed_loop
+from baxter_nash.diagrams.scenario import Scenario
+
+LIMIT_MARGIN_RAD = 1e-3     # a joint this far past its limit has left it
+DIVERGED_SPEED = 10.0       # |v| above this many times the velocity limit: diverged
+
+
+@dataclass
+class RunStatus:
+    """How a run ended: "ok", "left_joint_limits" or "diverged" (when, which joint)."""
+
+    status: str = "ok"
+    time_s: typing.Optional[float] = None
+    joint: typing.Optional[str] = None
+    detail: str = ""
+
+    @property
+    def ok(self):
+        return self.status == "ok"
+
+    def as_dict(self):
+        return dict(status=self.status, time_s=self.time_s, joint=self.joint, detail=self.detail)
+
+
+@dataclass
+class SimulationResult:
+    """The logged run. q, v: the simulated arm; q_des, v_des: the desired trajectory at
+    the same times; series: every other logged quantity by name (tau, e, u1..uN,
+    tau_demanded, tau_applied, ...); J: the players' running costs (game controllers)."""
+
+    scenario: Scenario
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    q_des: np.ndarray
+    v_des: np.ndarray
+    series: dict
+    status: RunStatus
+    wall_time_s: float
+    loop: ClosedLoop = field(repr=False)
+    J: typing.Optional[np.ndarray] = None
+    metrics: dict = field(default_factory=dict)
+    ideal: typing.Optional["SimulationResult"] = field(default=None, repr=False)
+
+    @property
+    def e1(self):
+        """The true tracking error q_des - q (eq. (2))."""
+        return self.q_des - self.q
+
+    @property
+    def tau(self):
+        return self.series["tau"]
+
+    @property
+    def u(self):
+        return [self.series[f"u{i + 1}"] for i in range(self.n_players)]
+
+    @property
+    def n_players(self):
+        game = self.loop.controller.game
+        return game.game.N if game is not None else 0
+
+    def timeseries(self):
+        """Every logged array by name (README lists them); on the twin also what the
+        controller saw (q_measured, v_measured) and what the arm got (tau_applied)."""
+        series = dict(self.series)
+        n = self.q.shape[1]
+        measured = series.pop("measured_state", None)
+        d = dict(t=self.t, q=self.q, v=self.v, q_des=self.q_des, v_des=self.v_des, **series)
+        if measured is not None:
+            d["q_measured"], d["v_measured"] = measured[:, :n], measured[:, n:]
+        if self.J is not None:
+            d["J"] = self.J
+        return d
+
+
+def make_simulator(loop: ClosedLoop, x0=None):
+    """A Simulator of the loop from x0 (default: the scenario's initial state), its
+    random sources seeded from the scenario's seed and its sensors at rest at x0."""
+    sim = Simulator(loop.diagram)
+    ApplySimulatorConfig(loop.scenario.simulator_config, sim)
+    ctx = sim.get_mutable_context()
+    x0 = loop.x0 if x0 is None else x0
+    loop.diagram.SetRandomContext(ctx, RandomGenerator(loop.scenario.seed))
+    plant_ctx = loop.plant.GetMyMutableContextFromRoot(ctx)
+    loop.plant.SetPositionsAndVelocities(plant_ctx, loop.arm, x0)
+    if loop.world.gripper is not None:
+        from baxter_nash.diagrams.world.contact import OPEN
+        loop.plant.SetPositions(plant_ctx, loop.world.gripper, [OPEN, OPEN])
+    loop.sensing.initialize(ctx, x0)
+    return sim
+
+
+def limits_monitor(loop, status):
+    """A Simulator monitor that ends the run when the arm leaves its limits or diverges.
+
+    Called after every step (24,000 times in a 1 kHz run), so the usual case is one fused
+    comparison of the state against its bounds (a NaN fails it too); only a state out of
+    bounds is examined joint by joint."""
+    lim = loop.limits
+    lower, upper = lim["lower"] - LIMIT_MARGIN_RAD, lim["upper"] + LIMIT_MARGIN_RAD
+    speed = DIVERGED_SPEED * lim["velocity"]
+    low, high = np.concatenate([lower, -speed]), np.concatenate([upper, speed])
+    n, plant, arm = loop.n, loop.plant, loop.arm
+    names = models.ARM.short_names
+    keep_going = EventStatus.DidNothing()
+
+    def stop(root, x):
+        q, v = x[:n], x[n:]
+        fast = ~np.isfinite(v) | (np.abs(v) > speed)
+        if not np.all(np.isfinite(q)) or np.any(fast):
+            k = int(np.argmax(fast | ~np.isfinite(q)))
+            status.__init__("diverged", float(root.get_time()), names[k],
+                            f"joint speed {v[k]:.3g} rad/s, over {DIVERGED_SPEED:g} times "
+                            "its limit")
+        else:
+            k = int(np.argmax((q < lower) | (q > upper)))
+            status.__init__("left_joint_limits", float(root.get_time()), names[k],
+                            f"{names[k]} at {q[k]:.4f} rad, limits [{lim['lower'][k]:.4f}, "
+                            f"{lim['upper'][k]:.4f}]")
+        return EventStatus.ReachedTermination(None, status.detail)
+
+    def monitor(root):
+        x = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(root), arm)
+        if (x >= low).all() and (x <= high).all():
+            return keep_going
+        return stop(root, x)
+    return monitor
+
+
+def _advance(sim, duration, progress):
+    if progress is None:
+        return sim.AdvanceTo(duration)
+    for t in np.append(np.arange(1.0, duration, 1.0), duration):
+        result = sim.AdvanceTo(float(t))
+        progress(float(t), duration)
+        if result.reason() != result.ReturnReason.kReachedBoundaryTime:
+            return result
+    return result
+
+
+class SimulationError(RuntimeError):
+    """Drake's simulator failed; the message names the time and the likely field."""
+
+
+def _failure(scenario, sim, exc):
+    s = scenario.simulator_config
+    fields = (f"plant_config.time_step ({scenario.plant_config.time_step:g})"
+              if scenario.plant_config.time_step and not sim.get_context().num_continuous_states()
+              else f"simulator_config.accuracy ({s.accuracy:g}), max_step_size "
+                   f"({s.max_step_size:g}) or integration_scheme ({s.integration_scheme})")
+    return (f"the simulation failed at t = {sim.get_context().get_time():.4g} s: "
+            f"{str(exc).strip().splitlines()[0]}; the likely field: {fields}")
+
+
+def _logged(loop, ctx):
+    """The logs' times and data; a forced final sample at an instant already logged (a
+    run stopped on a logging instant) is dropped."""
+    logs = {name: lg.FindLog(ctx) for name, lg in loop.loggers.items()}
+    t = logs["state"].sample_times()
+    keep = np.concatenate([[True], np.diff(t) > 0]) if len(t) else np.zeros(0, dtype=bool)
+    return t[keep], {name: log.data().T[keep] for name, log in logs.items()}
+
+
+def run_loop(loop: ClosedLoop, progress=None):
+    """Simulate a built loop for its scenario's duration; the SimulationResult (metrics
+    not yet computed, see diagrams.metrics)."""
+    sim = make_simulator(loop)
+    status = RunStatus()
+    sim.set_monitor(limits_monitor(loop, status))
+    if loop.visualization is not None:
+        from baxter_nash.diagrams.loop.replay import start_recording
+        start_recording(loop.visualization)
+    sim.Initialize()
+    wall0 = time.perf_counter()
+    try:
+        _advance(sim, loop.scenario.duration, progress)
+    except RuntimeError as exc:
+        raise SimulationError(_failure(loop.scenario, sim, exc)) from None
+    wall = time.perf_counter() - wall0
+    if not status.ok:                  # the logs end where the monitor stopped the run
+        loop.diagram.ForcedPublish(sim.get_context())
+    t, data = _logged(loop, sim.get_context())
+    n = loop.n
+    state = data.pop("state")
+    desired = np.array([np.concatenate(loop.trajectory.eval(tk)[:2]) for tk in t])
+    result = SimulationResult(scenario=loop.scenario, t=t, q=state[:, :n], v=state[:, n:],
+                              q_des=desired[:, :n], v_des=desired[:, n:], series=data,
+                              status=status, wall_time_s=wall, loop=loop)
+    game = loop.controller.game
+    if game is not None and len(t) >= 3:
+        result.J = running_costs(t, game.game.Q, game.game.R, data["e"], result.u)
+    return result
+
+
+def simulate(scenario: Scenario, meshcat=None, progress=None, plan=None):
+    """Build and run the scenario; returns a SimulationResult with its metrics.
+
+    progress: optional callable(t, duration) called about every simulated second.
+    plan: the scenario's plan when the caller has it (see build_closed_loop).
+    """
+    from baxter_nash.diagrams.run.metrics import compute_metrics
+    loop = build_closed_loop(scenario, meshcat=meshcat, plan=plan)
+    result = run_loop(loop, progress)
+    result.metrics = compute_metrics(result)
+    return result
+
+
+def ideal_of(scenario: Scenario):
+    """The same scenario and seed on the ideal arm: no hardware slot, the simulated arm
+    equal to the controller's model, a continuous plant (the paper's "simulated"); the
+    contact world keeps its discrete plant, which its contact needs."""
+    from baxter_nash.diagrams.scenario import default_plant_config
+    config = scenario.plant_config if scenario.world == "contact" else default_plant_config()
+    return dataclasses.replace(scenario, hardware=None, plant=scenario.controller_model,
+                               plant_config=config)
+
+
+def add_ideal_run(result):
+    """On the twin, also run the ideal arm; kept as `ideal` and in the metrics under
+    "ideal" (nothing on the ideal arm itself). Returns the result."""
+    if result.scenario.hardware is not None:
+        result.ideal = simulate(ideal_of(result.scenario))
+        result.metrics["ideal"] = {k: v for k, v in result.ideal.metrics.items()
+                                   if k not in ("config", "versions", "schema")}
+    return result
+
+
+def simulate_with_ideal(scenario: Scenario, meshcat=None, progress=None):
+    """simulate(), and on the twin also the ideal run (`add_ideal_run`)."""
+    return add_ideal_run(simulate(scenario, meshcat=meshcat, progress=progress))

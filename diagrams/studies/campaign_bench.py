@@ -1,0 +1,73 @@
+"""What scripts/bench_campaign.py measures: a campaign's throughput with 1 and 2 local
+workers, the parallel efficiency, and the per-run overhead against bare `simulate` calls
+of the same scenarios in one process."""
+
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+from baxter_nash.diagrams.campaign.plan import load_campaign
+from baxter_nash.diagrams.campaign.run import dask_client, run_campaign
+
+CAMPAIGN = """\
+base:
+  controller: !Nash {{preset: default}}
+  duration: {duration}
+samples: {runs}
+seed: 1
+vary:
+  - field: plant.mass_scale
+    distribution: !Uniform {{low: 0.95, high: 1.05}}
+"""
+
+
+def _plan(runs, duration, directory):
+    path = Path(directory) / "bench.yaml"
+    path.write_text(CAMPAIGN.format(runs=runs, duration=duration))
+    return load_campaign(path)
+
+
+def bare_seconds_per_run(plan):
+    """Mean wall time of `simulate` over the campaign's scenarios, in this process."""
+    from baxter_nash.analysis import IndefiniteWeightWarning
+    from baxter_nash.diagrams.run.simulate import simulate
+    runs = plan.runs()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IndefiniteWeightWarning)
+        simulate(runs[0].scenario)                       # warm: imports, plan, caches
+        start = time.perf_counter()
+        for run in runs:
+            simulate(run.scenario)
+    return (time.perf_counter() - start) / len(runs)
+
+
+def cluster_start_seconds(workers):
+    start = time.perf_counter()
+    with dask_client(workers) as client:
+        client.wait_for_workers(workers)
+    return time.perf_counter() - start
+
+
+def bench_campaign(runs=32, duration=4.0, workers=(1, 2)):
+    """Runs per second per worker count (cluster start included and excluded), the
+    parallel efficiency of the largest count, and the per-run overhead."""
+    out = {"runs": runs, "duration_s": duration, "workers": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        plan = _plan(runs, duration, tmp)
+        bare = bare_seconds_per_run(plan)
+        for w in workers:
+            start_s = cluster_start_seconds(w)
+            t0 = time.perf_counter()
+            run_campaign(plan, Path(tmp) / f"w{w}", workers=w)
+            wall = time.perf_counter() - t0
+            out["workers"][w] = dict(wall_s=wall, cluster_start_s=start_s,
+                                     runs_per_s=runs / wall,
+                                     runs_per_s_after_start=runs / (wall - start_s))
+    one, most = out["workers"][workers[0]], out["workers"][workers[-1]]
+    out["bare_simulate_s_per_run"] = bare
+    out["campaign_s_per_run_one_worker"] = (one["wall_s"] - one["cluster_start_s"]) / runs
+    out["overhead_s_per_run"] = out["campaign_s_per_run_one_worker"] - bare
+    out["parallel_efficiency"] = (most["runs_per_s_after_start"]
+                                  / (workers[-1] / workers[0] * one["runs_per_s_after_start"]))
+    return out

@@ -1,0 +1,175 @@
+"""Controllers compared on the same scenario and seed: the ideal arm and, when the
+scenario has a hardware section, the twin; and each linear-feedback design's margins.
+
+A comparison file is a scenario file (its `controller:` is not used) with a list
+`controllers:` of tagged controllers and optional `labels:` for the tables.
+"""
+
+import csv
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from baxter_nash.analysis import sampled
+
+from baxter_nash.diagrams.stability import equilibrium as eq
+from baxter_nash.diagrams.controllers import Controller, InverseDynamicsPD, Nash, NashIntegral, PDGravity, TeamLQR
+from baxter_nash.diagrams.scenario import Scenario
+from baxter_nash.diagrams.run.simulate import ideal_of, simulate
+from baxter_nash.diagrams.config.yaml_schema import ConfigError, load_typed, read_text
+
+COLUMNS = ("controller", "world", "tracking_error_rms_rad", "tracking_error_max_rad",
+           "final_error_max_rad", "peak_torque_nm", "control_energy", "cost_1", "cost_2",
+           "time_saturated_s", "stable")
+
+
+def _default_controllers():
+    return [Nash(preset="paper"), InverseDynamicsPD(matched=Nash(preset="paper")),
+            TeamLQR(game=Nash(preset="paper")), PDGravity(gains="rethink"),
+            PDGravity(gains="matched"), NashIntegral(game=Nash(preset="paper"))]
+
+
+@dataclass
+class Comparison(Scenario):
+    """A scenario and the controllers to run on it (README, "Controllers compared")."""
+
+    controllers: list[Controller] = field(default_factory=_default_controllers)
+    labels: list[str] = field(default_factory=list)
+
+    def validate(self):
+        if not self.controllers:
+            raise ConfigError("controllers: the list is empty; name at least one controller")
+        if self.labels and len(self.labels) != len(self.controllers):
+            raise ConfigError(f"labels: {len(self.labels)} labels for {len(self.controllers)} "
+                              "controllers; give one per controller, or none")
+        for k, c in enumerate(self.controllers):
+            c.validate(f"controllers[{k}]")
+        return Scenario.validate(self.base())
+
+    def base(self):
+        return Scenario(**{f.name: getattr(self, f.name) for f in dataclasses.fields(Scenario)})
+
+    def names(self):
+        return list(self.labels) or [label(c) for c in self.controllers]
+
+
+def label(controller):
+    """A short name: the class, and its preset or gains where it has them."""
+    name = type(controller).__name__
+    if isinstance(controller, PDGravity):
+        return f"{name} ({controller.gains})"
+    if isinstance(controller, InverseDynamicsPD):
+        return f"{name} ({'matched' if controller.matched else 'given'})"
+    return name
+
+
+def load_comparison(filename):
+    text = read_text(filename)
+    cmp = load_typed(Comparison, text, Comparison(), f"comparison {filename}")
+    cmp.validate()
+    return cmp
+
+
+def _worlds(comparison):
+    base = comparison.base()
+    worlds = [("ideal", ideal_of(base))]
+    if base.hardware is not None:
+        worlds.append(("twin", base))
+    return worlds
+
+
+def _worst(per_joint):
+    values = [v for v in per_joint.values() if v is not None]
+    return max(values) if values else None
+
+
+def row_of(name, world, metrics):
+    cost = metrics["cost_final"] or [None, None]
+    return dict(controller=name, world=world,
+                tracking_error_rms_rad=_worst(metrics["tracking_error_rms_after_settling_rad"]),
+                tracking_error_max_rad=_worst(metrics["tracking_error_max_rad"]),
+                final_error_max_rad=metrics["final_error_max_rad"],
+                peak_torque_nm=_worst(metrics["peak_torque_nm"]),
+                control_energy=metrics["control_energy_torque_n2m2s"],
+                cost_1=cost[0], cost_2=cost[1] if len(cost) > 1 else None,
+                time_saturated_s=metrics["time_saturated_s"],
+                stable=metrics["status"]["status"] == "ok")
+
+
+def run_comparison(comparison, progress=None):
+    """(rows, runs): one row per controller and world, and the runs by (name, world)."""
+    rows, runs = [], {}
+    for world, scenario in _worlds(comparison):
+        for name, controller in zip(comparison.names(), comparison.controllers):
+            run = simulate(dataclasses.replace(scenario, controller=controller))
+            runs[(name, world)] = run
+            rows.append(row_of(name, world, run.metrics))
+            if progress:
+                progress(rows[-1])
+    return rows, runs
+
+
+def margins_of(controller, scenario, delay=True):
+    """The model-error margins of a linear-feedback controller on the ideal arm: the
+    largest mass scale and payload kept stable, the largest keeping the held posture
+    within eq.SAG_RAD, and its design's delay margin (analysis.sampled)."""
+    exact = dataclasses.replace(eq.exact_counterpart(scenario), controller=controller)
+    out = {}
+    for sag, suffix in ((None, ""), (eq.SAG_RAD, "_within_sag")):
+        for key, (value, bracketed, _) in eq.model_error_margins(exact, sag).items():
+            out[f"{key}_max{suffix}"] = value if bracketed else None
+    if delay:
+        from baxter_nash.diagrams.loop.closed_loop import build_closed_loop
+        design = build_closed_loop(exact, log=False).controller.design
+        out["delay_margin_s"] = (None if design is None else
+                                 sampled.continuous_delay_margin(design.A, design.B, design.K))
+    return out
+
+
+def write_csv(rows, path):
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: ("" if r[k] is None else r[k]) for k in COLUMNS})
+    return path
+
+
+def _cell(v):
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def markdown(rows, columns=COLUMNS):
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(_cell(r[c]) for c in columns) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def margins_markdown(margins):
+    cols = ("controller", "mass_scale_max", "payload_kg_max", "mass_scale_max_within_sag",
+            "payload_kg_max_within_sag", "delay_margin_s")
+    rows = [dict(controller=name, **m) for name, m in margins.items()]
+    return markdown(rows, cols) + ("\n\n(None: stable up to the search bound, x64 mass or "
+                                   "200 kg; the within-sag margins keep the held posture "
+                                   f"within {eq.SAG_RAD} rad of q_des)")
+
+
+def write_outputs(comparison, rows, runs, out_dir, margins=None):
+    """comparison.csv, comparison.md, figures/ (and margins in the Markdown)."""
+    from baxter_nash.diagrams.studies.compare_figures import make_comparison_figures
+    out = Path(out_dir)
+    paths = [write_csv(rows, out / "comparison.csv")]
+    text = "# Controllers compared\n\n" + markdown(rows) + "\n"
+    if margins:
+        text += "\n## Margins on the ideal arm (linearised, Drake)\n\n" + margins_markdown(margins) + "\n"
+    (out / "comparison.md").write_text(text)
+    paths.append(out / "comparison.md")
+    paths += make_comparison_figures(comparison, rows, runs, out / "figures")
+    return paths
+

@@ -1,0 +1,250 @@
+"""What scripts/bench_simulation.py measures: the project's loops against an all-C++
+Drake loop on the same plant, trajectory, integrator and scenario.
+
+The all-C++ reference: the plan's quintics as a Drake `PiecewisePolynomial` in a
+`TrajectorySource`, Drake's `InverseDynamicsController` with the Nash game's equivalent
+per-joint gains (it tracks identically, see InverseDynamicsPD), the same world's plant,
+and optionally the run's logging (state, torque, desired, at the scenario's log
+period). On the twin's 1 kHz loop the reference samples the same controller with a
+ZeroOrderHold into the same discrete plant, without the twin's other effects.
+"""
+
+import dataclasses
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.controllers import InverseDynamics, InverseDynamicsController
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import (Adder, Demultiplexer, LogVectorOutput, MatrixGain,
+                                        Multiplexer, TrajectorySource, ZeroOrderHold)
+
+from baxter_nash.diagrams.loop.closed_loop import build_closed_loop, initial_state, scenario_plan
+from baxter_nash.diagrams.controllers import Nash
+from baxter_nash.diagrams.run.simulate import RunStatus, limits_monitor, make_simulator
+from baxter_nash.diagrams.world.welded import add_welded_world, arm_plant
+
+
+@dataclass
+class Loop:
+    """A diagram to time: the diagram, its plant and arm, and where it starts."""
+
+    diagram: object
+    plant: object
+    arm: object
+    x0: np.ndarray
+    torque: object            # the controller's torque output port (of the diagram)
+    scenario: object
+    closed_loop: object = None
+    monitored: bool = False   # with run's limits monitor (called after every step)
+
+
+def nash_loop(scenario, log=True, monitored=False):
+    """The project's closed loop, as `run` builds it (log=False: without loggers;
+    monitored: simulated as `run` does, with the monitor that stops a run leaving its
+    limits)."""
+    loop = build_closed_loop(scenario, log=log)
+    return Loop(loop.diagram, loop.plant, loop.arm, loop.x0,
+                loop.diagram.GetOutputPort("torque"), scenario, loop, monitored)
+
+
+def _matched_gains(scenario):
+    game = scenario.controller if isinstance(scenario.controller, Nash) else Nash()
+    return game.equivalent_pd(scenario.duration)
+
+
+def _pd_computed_torque(builder, model, kp, kd, desired_state, vdot_desired, state):
+    """tau = ID(q, v, vdot_des + kp (q_des - q) + kd (v_des - v)) from Drake's C++
+    primitives (MatrixGain, Adder, InverseDynamics): no continuous state, unlike
+    InverseDynamicsController's integral, so a sampled loop stays purely discrete."""
+    n = len(kp)
+    gains = np.hstack([np.diag(kp), np.diag(kd)])
+    pair = builder.AddSystem(Multiplexer([2 * n, 2 * n]))
+    pd = builder.AddSystem(MatrixGain(np.hstack([gains, -gains])))
+    total = builder.AddSystem(Adder(2, n))
+    law = builder.AddSystem(InverseDynamics(model))
+    builder.Connect(desired_state, pair.get_input_port(0))
+    builder.Connect(state, pair.get_input_port(1))
+    builder.Connect(pair.get_output_port(), pd.get_input_port())
+    builder.Connect(pd.get_output_port(), total.get_input_port(0))
+    builder.Connect(vdot_desired, total.get_input_port(1))
+    builder.Connect(state, law.get_input_port_estimated_state())
+    builder.Connect(total.get_output_port(), law.get_input_port_desired_acceleration())
+    return law.get_output_port_generalized_force()
+
+
+def cpp_loop(scenario, log=True):
+    """The all-C++ reference loop for the scenario (module docstring): Drake's
+    InverseDynamicsController on the ideal arm; on a sampled (twin) loop the same law
+    from C++ primitives, held by a ZeroOrderHold."""
+    plan = scenario_plan(scenario)
+    builder = DiagramBuilder()
+    world = add_welded_world(builder, dataclasses.replace(scenario, world="welded"))
+    plant, n = world.plant, world.plant.num_velocities(world.arm)
+    model, _ = arm_plant(scenario.controller_model, scenario.seed)
+    kp, kd = _matched_gains(scenario)
+    source = builder.AddSystem(TrajectorySource(plan.trajectory.to_piecewise_polynomial(),
+                                                output_derivative_order=0))
+    split = builder.AddSystem(Demultiplexer([2 * n, n]))
+    builder.Connect(source.get_output_port(), split.get_input_port())
+    state = plant.get_state_output_port(world.arm)
+    h = scenario.hardware.control_period if scenario.hardware else 0.0
+    if h:
+        torque = _pd_computed_torque(builder, model, kp, kd, split.get_output_port(0),
+                                     split.get_output_port(1), state)
+        hold = builder.AddSystem(ZeroOrderHold(h, n))
+        builder.Connect(torque, hold.get_input_port())
+        builder.Connect(hold.get_output_port(), plant.get_actuation_input_port(world.arm))
+    else:
+        idc = builder.AddSystem(InverseDynamicsController(
+            model, kp=kp, ki=np.zeros(n), kd=kd, has_reference_acceleration=True))
+        builder.Connect(split.get_output_port(0), idc.get_input_port_desired_state())
+        builder.Connect(split.get_output_port(1), idc.get_input_port_desired_acceleration())
+        builder.Connect(state, idc.get_input_port_estimated_state())
+        torque = idc.get_output_port_control()
+        builder.Connect(torque, plant.get_actuation_input_port(world.arm))
+    if log:
+        for port in (state, torque, source.get_output_port()):
+            LogVectorOutput(port, builder, scenario.log_period)
+    builder.ExportOutput(torque, "torque")
+    diagram = builder.Build()
+    diagram.model = model          # the controllers do not keep their plant alive
+    return Loop(diagram, plant, world.arm, initial_state(scenario, plan.trajectory),
+                diagram.GetOutputPort("torque"), scenario)
+
+
+def _simulator(loop):
+    if loop.closed_loop is not None:
+        sim = make_simulator(loop.closed_loop)
+        if loop.monitored:
+            sim.set_monitor(limits_monitor(loop.closed_loop, RunStatus()))
+        return sim
+    sim = Simulator(loop.diagram)
+    ApplySimulatorConfig(loop.scenario.simulator_config, sim)
+    ctx = loop.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    loop.plant.SetPositionsAndVelocities(ctx, loop.arm, loop.x0)
+    return sim
+
+
+def time_run(loop):
+    """Wall time of one run of the loop's scenario, and the integrator's derivative
+    evaluations (None for a discrete loop)."""
+    sim = _simulator(loop)
+    sim.Initialize()
+    start = time.perf_counter()
+    sim.AdvanceTo(loop.scenario.duration)
+    wall = time.perf_counter() - start
+    integrator = sim.get_integrator()
+    evaluations = integrator.get_num_derivative_evaluations() if \
+        loop.diagram.num_continuous_states() else None
+    return wall, evaluations
+
+
+def interleaved(loops, repetitions):
+    """{name: [wall times]} with the loops run in turn, `repetitions` rounds."""
+    walls = {name: [] for name in loops}
+    evaluations = {}
+    for _ in range(repetitions):
+        for name, loop in loops.items():
+            wall, evals = time_run(loop)
+            walls[name].append(wall)
+            evaluations[name] = evals
+    return walls, evaluations
+
+
+def summary(walls, duration):
+    """Min and median wall time and real-time factor of each loop."""
+    return {name: dict(min_s=min(w), median_s=statistics.median(w),
+                       rtf_best=duration / min(w), rtf_median=duration / statistics.median(w),
+                       repetitions=len(w)) for name, w in walls.items()}
+
+
+def controller_step_us(loop, samples=2000, seed=0):
+    """Median and 90th percentile time (us) to compute the controller's torque, and with
+    it every output of the controller, for a new measured state."""
+    ctx = loop.diagram.CreateDefaultContext()
+    plant_ctx = loop.plant.GetMyMutableContextFromRoot(ctx)
+    rng = np.random.default_rng(seed)
+    n = loop.plant.num_velocities(loop.arm)
+    states = loop.x0 + 0.01 * rng.standard_normal((samples, 2 * n))
+    ctx.SetTime(1.0)
+    times = np.empty(samples)
+    for k, x in enumerate(states):
+        start = time.perf_counter_ns()
+        loop.plant.SetPositionsAndVelocities(plant_ctx, loop.arm, x)
+        loop.torque.Eval(ctx)
+        times[k] = time.perf_counter_ns() - start
+    return dict(median_us=float(np.median(times)) / 1e3,
+                p90_us=float(np.quantile(times, 0.9)) / 1e3)
+
+
+def build_time_s(scenario, repetitions=5):
+    """Median time to build the closed loop with the plan cached."""
+    build_closed_loop(scenario)
+    times = []
+    for _ in range(repetitions):
+        start = time.perf_counter()
+        build_closed_loop(scenario)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def first_step(config=None):
+    """Build the scenario (default: every default), take the first simulator step;
+    returns the wall clock (time.time()) at that moment."""
+    from baxter_nash.diagrams.scenario import Scenario, load_scenario
+    scenario = load_scenario(config) if config else Scenario()
+    loop = build_closed_loop(scenario)
+    sim = make_simulator(loop)
+    sim.Initialize()
+    sim.AdvanceTo(1e-3)
+    return time.time()
+
+
+def startup_time_s(config=None):
+    """Process start to first step: a fresh Python that imports, builds and steps."""
+    code = ("import sys; from diagrams.performance import first_step; "
+            "print(first_step(sys.argv[1] or None))")
+    start = time.time()
+    out = subprocess.run([sys.executable, "-c", code, config or ""], capture_output=True,
+                         text=True, check=True).stdout
+    return float(out.strip().splitlines()[-1]) - start
+
+
+def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True):
+    """Every figure of scripts/bench_simulation.py as one dictionary (see README,
+    "Performance"): interleaved timings, their ratios, the controller step, the build
+    and the start-up time."""
+    loops = {"ideal_nash_logged": nash_loop(ideal), "ideal_cpp_logged": cpp_loop(ideal),
+             "ideal_nash_unlogged": nash_loop(ideal, log=False),
+             "ideal_cpp_unlogged": cpp_loop(ideal, log=False),
+             "twin_nash_logged": nash_loop(twin), "twin_cpp_logged": cpp_loop(twin),
+             "ideal_nash_run": nash_loop(ideal, monitored=True),
+             "twin_nash_run": nash_loop(twin, monitored=True)}
+    walls, evaluations = interleaved(loops, repetitions)
+    timings = summary(walls, ideal.duration)
+    for name, evals in evaluations.items():
+        timings[name]["derivative_evaluations"] = evals
+        if evals:
+            timings[name]["us_per_evaluation"] = 1e6 * timings[name]["min_s"] / evals
+    twin_rtf = twin.duration / timings["twin_nash_logged"]["min_s"]
+    twin_run_rtf = twin.duration / timings["twin_nash_run"]["min_s"]
+    ratios = {f"{kind}_{log}": timings[f"{kind}_cpp_{log}"]["min_s"]
+              / timings[f"{kind}_nash_{log}"]["min_s"]
+              for kind, log in (("ideal", "logged"), ("ideal", "unlogged"), ("twin", "logged"))}
+    return {
+        "timings": timings,
+        "rtf_ratio_nash_over_cpp": ratios,
+        "twin_real_time_factor": twin_rtf,
+        "twin_real_time_factor_as_run": twin_run_rtf,
+        "controller_step_us": {"nash": controller_step_us(loops["ideal_nash_unlogged"],
+                                                          step_samples),
+                               "cpp": controller_step_us(loops["ideal_cpp_unlogged"],
+                                                         step_samples)},
+        "build_s": {"ideal": build_time_s(ideal), "twin": build_time_s(twin)},
+        "startup_s": startup_time_s() if startup else None,
+    }

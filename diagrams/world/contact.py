@@ -1,0 +1,209 @@
+"""The contact world: a gripper on the arm, a free block, and the grasp sequence.
+
+A discrete MultibodyPlant (SAP) holds the true arm with the gripper of
+models.generate, the table, obstacle and place marker welded, and the block free with
+its mass and friction. The fingers are driven by Drake's PidController towards a
+scheduled opening, through a Saturation at the grasp force (a force-limited close),
+on the plan's timing: open until the arm reaches the block, closed through the lift
+and carry, open again at the place. After the lift the controller may know the block
+(`Grasp.payload_known`, systems.KnownPayload adds its weight), or not (the arm sags).
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import CollisionFilterDeclaration
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import AddMultibodyPlant
+from pydrake.systems.controllers import PidController
+from pydrake.systems.framework import OutputPort
+from pydrake.systems.primitives import Adder, Saturation, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from baxter_nash import models
+from baxter_nash.models import generate as scene
+from baxter_nash.systems import ContactMonitor, KnownPayload
+
+from baxter_nash.diagrams.controllers.nash import check_number
+from baxter_nash.diagrams.world.welded import TRUE_ARM_STREAM, World, add_arm
+
+FINGER_KP, FINGER_KD = 2000.0, 4.0     # N/m, N s/m: the fingers' position loop
+OPEN = 0.04                            # m, each finger's half-opening when open
+
+
+@dataclass
+class Grasp:
+    """The contact world's grasp (used with world: contact).
+
+    finger_force_n: each finger's force limit when closing on the block (N);
+    payload_known: after the lift the controller's model includes the block's weight;
+    dwell_s: the arm rests this long at the block and at the place (the fingers move);
+    hold_after_lift_s: an extra rest in the air after the lift (to measure the sag);
+    drop_distance_m: the block farther than this from the grasp point while carried
+    counts as dropped.
+    """
+
+    finger_force_n: float = 15.0
+    payload_known: bool = True
+    dwell_s: float = 1.0
+    hold_after_lift_s: float = 0.0
+    drop_distance_m: float = 0.02
+
+    def validate(self, prefix="grasp"):
+        check_number(f"{prefix}.finger_force_n", self.finger_force_n, 0.0,
+                     models.GRIPPER.force_limit)
+        if not isinstance(self.payload_known, bool):
+            from baxter_nash.diagrams.config.yaml_schema import ConfigError
+            raise ConfigError(f"{prefix}.payload_known: {self.payload_known!r} is invalid; "
+                              "write true or false")
+        check_number(f"{prefix}.dwell_s", self.dwell_s, 0.2, 10.0, low_open=False)
+        check_number(f"{prefix}.hold_after_lift_s", self.hold_after_lift_s, 0.0, 30.0,
+                     low_open=False)
+        check_number(f"{prefix}.drop_distance_m", self.drop_distance_m, 0.0, 1.0)
+        return self
+
+
+def carry_opening():
+    """Each finger's half-opening on the block (the controller's lumped gripper)."""
+    return scene.BLOCK_SIZE / 2
+
+
+def _filter_self_collisions(plant, scene_graph, instances):
+    bodies = [plant.get_body(b) for i in instances for b in plant.GetBodyIndices(i)]
+    group = plant.CollectRegisteredGeometries(bodies)
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeWithin(group))
+
+
+def add_contact_world(builder, scenario):
+    """The true arm with its gripper, and the contact scene with the free block."""
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    plant.set_name("baxter")
+    true_arm = dataclasses.replace(scenario.plant, with_gripper=False)   # the real one below
+    arm = add_arm(plant, true_arm, scenario.seed, TRUE_ARM_STREAM)
+    gripper = models.add_gripper(plant, arm)
+    scn = models.add_contact_scene(plant)
+    plant.Finalize()
+    _filter_self_collisions(plant, scene_graph, [arm, gripper])
+    return World(plant, scene_graph, arm, scn, gripper)
+
+
+def finger_schedule(plan):
+    """[s_left, s_right, 0, 0](t): open, closed (0: the force limit decides) from the
+    arrival at the block to the arrival at the place, then open."""
+    breaks = [0.0, plan.grasp_time, plan.release_time, plan.release_time + 1.0]
+    s = [OPEN, 0.0, OPEN, OPEN]
+    samples = np.array([[v, v, 0.0, 0.0] for v in s]).T
+    return PiecewisePolynomial.ZeroOrderHold(breaks, samples)
+
+
+def add_gripper_driver(builder, world, plan, force):
+    """Drake's PidController on the fingers, its force clipped at the grasp force."""
+    plant = world.plant
+    n = plant.num_velocities(world.gripper)
+    target = builder.AddNamedSystem("finger_targets", TrajectorySource(finger_schedule(plan)))
+    pid = builder.AddNamedSystem("finger_controller", PidController(
+        np.full(n, FINGER_KP), np.zeros(n), np.full(n, FINGER_KD)))
+    clip = builder.AddNamedSystem("finger_force_limit", Saturation(np.full(n, -force),
+                                                                   np.full(n, force)))
+    builder.Connect(plant.get_state_output_port(world.gripper), pid.get_input_port_estimated_state())
+    builder.Connect(target.get_output_port(), pid.get_input_port_desired_state())
+    builder.Connect(pid.get_output_port_control(), clip.get_input_port())
+    builder.Connect(clip.get_output_port(), plant.get_actuation_input_port(world.gripper))
+    return clip.get_output_port()
+
+
+def add_known_payload(builder, command, state, model, plan):
+    """command + the block's weight on the controller's model, from the lift to the
+    place (the controller knows the block once it has it)."""
+    payload = builder.AddNamedSystem("known_payload", KnownPayload(
+        model, models.ARM.gripper_frame, [0.0, 0.0, plan.tcp_offset], scene.BLOCK_MASS,
+        plan.grasp_end, plan.release_time))
+    payload.model = model
+    builder.Connect(state, payload.state)
+    total = builder.AddNamedSystem("command_with_payload", Adder(2, command.size()))
+    builder.Connect(command, total.get_input_port(0))
+    builder.Connect(payload.generalized_force, total.get_input_port(1))
+    return total.get_output_port()
+
+
+def add_contact_monitor(builder, world, period):
+    plant = world.plant
+    fingers = [plant.GetBodyByName(f"{side}_finger", world.gripper).index()
+               for side in ("left", "right")]
+    monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(
+        fingers, plant.GetBodyByName("block", world.scene).index(),
+        plant.GetBodyByName("obstacle", world.scene).index(), period))
+    builder.Connect(plant.get_contact_results_output_port(), monitor.contact_results)
+    return monitor.record
+
+
+def contact_log_ports(world, record: OutputPort):
+    plant = world.plant
+    return {"block_state": plant.get_state_output_port(world.scene),
+            "gripper_state": plant.get_state_output_port(world.gripper),
+            "contact_record": record}
+
+
+def _poses(plant, arm, block_positions, arm_positions, tcp_offset):
+    """World poses of the grasp point and of the block at each logged sample."""
+    ctx = plant.CreateDefaultContext()
+    frame = plant.GetFrameByName(models.ARM.gripper_frame, arm)
+    tcp = RigidTransform([0.0, 0.0, tcp_offset])
+    X_WT, X_WB = [], []
+    for q, b in zip(arm_positions, block_positions):
+        plant.SetPositions(ctx, arm, q)
+        X_WT.append(plant.CalcRelativeTransform(ctx, plant.world_frame(), frame) @ tcp)
+        quat = Quaternion(b[:4] / np.linalg.norm(b[:4]))
+        X_WB.append(RigidTransform(quat, b[4:7]))
+    return X_WT, X_WB
+
+
+def _angle(R):
+    return math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(R.matrix()) - 1.0) / 2.0))))
+
+
+def _carried(t, X_WT, X_WB, plan, drop_distance):
+    """Whether the block was in the hand at the lift, how it moved in the hand while
+    carried, and when and where it was lost if it was."""
+    window = np.nonzero((t >= plan.grasp_end) & (t <= plan.release_time))[0]
+    none = dict(carried_translation_m=None, carried_rotation_deg=None, block_dropped=False,
+                dropped_at_s=None, dropped_at_m=None)
+    if not window.size:
+        return dict(grasped=False, **none)
+    rel = [X_WT[k].inverse() @ X_WB[k] for k in window]
+    gaps = [float(np.linalg.norm(r.translation())) for r in rel]
+    if gaps[0] > drop_distance:                  # the fingers closed beside the block
+        return dict(grasped=False, **none)
+    first = rel[0]
+    moved = [float(np.linalg.norm(r.translation() - first.translation())) for r in rel]
+    turned = [_angle(first.rotation().inverse() @ r.rotation()) for r in rel]
+    dropped = next((j for j, g in enumerate(gaps) if g > drop_distance), None)
+    k = None if dropped is None else window[dropped]
+    return dict(grasped=True, carried_translation_m=max(moved), carried_rotation_deg=max(turned),
+                block_dropped=k is not None, dropped_at_s=None if k is None else float(t[k]),
+                dropped_at_m=None if k is None else X_WB[k].translation().tolist())
+
+
+def contact_metrics(result):
+    """The block's fate (README, "metrics.json" contact keys)."""
+    loop, s = result.loop, result.series
+    plan = loop.plan
+    X_WT, X_WB = _poses(loop.plant, loop.arm, s["block_state"][:, :7], result.q, plan.tcp_offset)
+    final = X_WB[-1]
+    record = s["contact_record"][-1]
+    place = np.array(scene.PLACE_XY)
+    lifted = bool(np.max(s["block_state"][:, 6]) > scene.TABLE_TOP_Z + scene.BLOCK_SIZE)
+    return dict(
+        final_position_m=final.translation().tolist(),
+        distance_to_marker_m=float(np.linalg.norm(final.translation()[:2] - place)),
+        tilt_deg=math.degrees(math.acos(max(-1.0, min(1.0, final.rotation().matrix()[2, 2])))),
+        lifted=lifted,
+        touched_obstacle=bool(record[1] >= 0.0),
+        obstacle_contact_s=None if record[1] < 0.0 else float(record[1]),
+        max_finger_penetration_m=float(record[0]),
+        max_penetration_m=float(record[2]),
+        **_carried(result.t, X_WT, X_WB, plan, loop.scenario.grasp.drop_distance_m))

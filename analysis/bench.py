@@ -18,7 +18,7 @@ def scaled_game(n_joints, n_players, alpha=paper.ALPHA):
     Players beyond the second weight e1 like player 1 with a third of its weight and
     pay 0.5 I on each other player's input and 5 I on their own.
     """
-    reps = -(-n_joints // 7)
+    reps = -(-n_joints // paper.N_JOINTS)
     tile = lambda M7: np.kron(np.eye(reps), M7)[:n_joints, :n_joints]
     def big(Q14):
         blocks = [[tile(Q14[:7, :7]), tile(Q14[:7, 7:])], [tile(Q14[7:, :7]), tile(Q14[7:, 7:])]]
@@ -32,7 +32,7 @@ def scaled_game(n_joints, n_players, alpha=paper.ALPHA):
             row.append(0.5 * I)
         R.append([0.5 * I] * k + [5.0 * I])
     return games.game_from_weights(Qs[:n_players], [r[:n_players] for r in R[:n_players]],
-                                     alpha, n_joints=n_joints)
+                                     alpha)
 
 
 def lqr_reference(game):

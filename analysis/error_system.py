@@ -7,7 +7,7 @@ import numpy as np
 from baxter_nash.analysis.lq_game import GameSpecError
 
 
-def alpha_matrix(alpha, n_joints=7):
+def alpha_matrix(alpha, n_joints):
     """alpha as an (n_joints, n_joints) symmetric positive definite matrix.
 
     alpha: a positive scalar, a vector of positive per-joint values (diagonal), or a
@@ -37,7 +37,7 @@ def alpha_matrix(alpha, n_joints=7):
     return 0.5 * (a + a.T)
 
 
-def error_system(alpha, n_joints=7):
+def error_system(alpha, n_joints):
     """(A, B) of eqs. (10)-(12): A = [[-alpha, I], [-alpha^2, alpha]], B = [0; I]."""
     if not (isinstance(n_joints, (int, np.integer)) and n_joints > 0):
         raise GameSpecError(f"n_joints: must be a positive integer, got {n_joints!r}")
@@ -48,7 +48,7 @@ def error_system(alpha, n_joints=7):
     return A, B
 
 
-def integral_error_system(alpha, n_joints=7):
+def integral_error_system(alpha, n_joints):
     """(A, B) of eqs. (10)-(12) augmented with z = integral of e1 (state [z; e1; e2]).
 
     z' = e1, so A_z = [[0, [I, 0]], [0, A]] and B_z = [0; B]: a constant model error,

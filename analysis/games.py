@@ -15,9 +15,10 @@ from baxter_nash.analysis.lq_game import IndefiniteWeightWarning, LQGame
 PRESETS = ("paper", "default")
 
 
-def game_from_weights(Qs, R, alpha=paper.ALPHA, allow_indefinite=False, n_joints=paper.N_JOINTS):
-    """The tracking game of eqs. (10)-(14) with every player acting through B = [0; I]."""
-    A, B = error_system(alpha, n_joints)
+def game_from_weights(Qs, R, alpha=paper.ALPHA, allow_indefinite=False):
+    """The tracking game of eqs. (10)-(14) with every player acting through B = [0; I],
+    on as many joints as the weights have (Q_i is 2n x 2n)."""
+    A, B = error_system(alpha, np.asarray(Qs[0]).shape[0] // 2)
     return LQGame(A, [B] * len(Qs), Qs, R, allow_indefinite=allow_indefinite)
 
 

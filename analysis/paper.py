@@ -1,7 +1,7 @@
 """The paper's weights (spec section 4), verbatim, and the choices it leaves open.
 
 Every matrix here is for the paper's seven joints. Each open choice is made once, here;
-`diagrams.departures` reports them in plain words for the game actually run.
+`diagrams.run.departures` reports them in plain words for the game actually run.
 """
 
 from __future__ import annotations

@@ -42,24 +42,33 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(EXIT_USAGE)
 
 
-def _nash_overrides(args):
-    return {k: getattr(args, k) for k in ("preset", "n_players", "horizon")
+def _shorthands(args, cfg):
+    """The YAML overrides that --duration, --seed, --preset, --players and --horizon stand
+    for, over the scenario `cfg` (the Nash ones apply to a Nash controller only)."""
+    text = [f"{k}: {getattr(args, k)!r}" for k in ("duration", "seed")
+            if getattr(args, k, None) is not None]
+    nash = {k: getattr(args, k) for k in ("preset", "n_players", "horizon")
             if getattr(args, k, None) is not None}
-
-
-def _scenario(args):
-    """The scenario of --config (default: every default) with the command-line overrides."""
-    from baxter_nash.diagrams import Nash, Scenario, load_scenario
-    cfg = load_scenario(args.config) if getattr(args, "config", None) else Scenario()
-    top = {k: getattr(args, k) for k in ("duration", "seed") if getattr(args, k, None) is not None}
-    nash = _nash_overrides(args)
     if nash:
+        from baxter_nash.diagrams import Nash
         if not isinstance(cfg.controller, Nash):
             flags = ", ".join(f"--{'players' if k == 'n_players' else k}" for k in nash)
             raise CliError(f"{flags}: apply to the Nash controller, but the config selects "
                            f"!{type(cfg.controller).__name__}")
-        top["controller"] = dataclasses.replace(cfg.controller, **nash)
-    return dataclasses.replace(cfg, **top).validate()
+        fields = ", ".join(f"{k}: {v!r}" if isinstance(v, int) else f"{k}: {v}"
+                           for k, v in nash.items())
+        text.append(f"controller: !Nash {{{fields}}}")
+    return text
+
+
+def _scenario(args):
+    """The scenario of --config (default: every default) with each --set override, then
+    the shorthand options, applied over it (yaml_load_typed(data=..., defaults=...))."""
+    from baxter_nash.diagrams.scenario import Scenario, apply_overrides, load_scenario
+    sets = list(getattr(args, "set", None) or [])
+    cfg = load_scenario(args.config, sets) if getattr(args, "config", None) else \
+        apply_overrides(Scenario(), sets)
+    return apply_overrides(cfg, _shorthands(args, cfg))
 
 
 def _progress(stream=None):
@@ -109,12 +118,13 @@ def _run_scenario(cfg, out, overwrite, no_replay):
         if not no_replay:
             from baxter_nash.diagrams.loop import replay
             meshcat = replay.start_meshcat()
-        print(f"baxter-nash run: {type(cfg.controller).__name__}"
-              f"{' on the twin' if cfg.hardware else ''}, {cfg.duration} s", flush=True)
+        from baxter_nash.diagrams.controllers import label_of
+        print(f"baxter-nash run: {label_of(cfg.controller)} on {cfg.hardware.name}, "
+              f"{cfg.duration} s", flush=True)
         loop = build_closed_loop(cfg, meshcat=meshcat)
         result = run_loop(loop, progress=_progress())
         result.metrics = compute_metrics(result)
-        if cfg.hardware is not None:
+        if not cfg.hardware.is_ideal:
             print("  and the same scenario on the ideal arm, for comparison", flush=True)
         add_ideal_run(result)
         write_outputs(result, staged.stage, replay=meshcat is not None)
@@ -278,7 +288,7 @@ def cmd_compare(args):
 
     cmp = compare.load_comparison(args.config)
     with StagedOutput(args.out, args.overwrite) as staged:
-        worlds = "ideal arm and twin" if cmp.hardware else "ideal arm"
+        worlds = "ideal arm" if cmp.base.hardware.is_ideal else "ideal arm and twin"
         print(f"baxter-nash compare: {len(cmp.controllers)} controllers on the {worlds}",
               flush=True)
         rows, runs = compare.run_comparison(cmp, progress=lambda r: print(
@@ -287,7 +297,7 @@ def cmd_compare(args):
         margins = None
         if not args.no_margins:
             print("  margins (model errors, delay) of each design on the ideal arm", flush=True)
-            margins = {name: compare.margins_of(c, cmp.base())
+            margins = {name: compare.margins_of(c, cmp.base)
                        for name, c in zip(cmp.names(), cmp.controllers)}
         compare.write_outputs(cmp, rows, runs, staged.stage, margins)
         staged.commit()
@@ -324,6 +334,10 @@ def cmd_info(args):
 
 def _scenario_options(p):
     p.add_argument("--config", help="scenario YAML file (see scenarios/example.yaml)")
+    p.add_argument("--set", action="append", metavar="YAML",
+                   help="a YAML override applied over the config, e.g. --set 'duration: 8' "
+                        "or --set 'hardware: {control_rate_hz: 500}' (repeatable; the options "
+                        "below are shorthands of it)")
     p.add_argument("--preset", choices=["paper", "default"],
                    help="Nash game weights: 'paper' (verbatim, indefinite Q) or 'default' "
                         "(PSD Q); default from the config, else paper")
@@ -376,9 +390,9 @@ def _add_solve(sub):
 
 def _add_compare(sub):
     p = sub.add_parser("compare", help="run every listed controller on the same scenario "
-                                       "(ideal arm, and the twin with a hardware section)")
+                                       "(ideal arm, and the twin when the base has hardware effects)")
     p.add_argument("--config", default="scenarios/compare.yaml",
-                   help="comparison YAML: a scenario plus controllers: [...]")
+                   help="comparison YAML: base: (a scenario), controllers: [...], labels: [...]")
     _output_options(p, "outputs/compare")
     p.add_argument("--no-margins", action="store_true",
                    help="skip the model-error and delay margins")

@@ -1,83 +1,29 @@
-"""The scenario: one dataclass, loaded from YAML with Drake's yaml_load_typed.
+"""The scenario: one dataclass of the slots and Drake's own configs, loaded from YAML with
+Drake's yaml_load_typed, with text overrides applied over the file (as Drake's
+hardware_sim does).
 
     controller:        !Nash | !InverseDynamicsPD | ...   (the controller slot)
-    hardware:          the twin between controller and plant (absent: the ideal arm)
+    world:             !Welded {} | !Contact {grasp: ...}  (the world slot)
+    hardware:          between controller and plant (every effect off: the ideal arm)
     plant:             how the simulated arm departs from the manufacturer's model
     controller_model:  the controller's own model of the arm
     simulator_config:  Drake's SimulatorConfig (integrator, accuracy, max step)
     plant_config:      Drake's MultibodyPlantConfig (time_step 0: continuous plant)
 """
 
-
 import dataclasses
-import typing
 from dataclasses import dataclass, field
 
-import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from baxter_nash import models
-
-from baxter_nash.diagrams.controllers import CONTROLLERS, Controller, Nash
-from baxter_nash.diagrams.world.contact import Grasp
-from baxter_nash.diagrams.controllers.nash import check_number
-from baxter_nash.diagrams.hardware.config import Hardware
+from baxter_nash.diagrams.arm import ArmDeviation
+from baxter_nash.diagrams.config.validators import check_number
 from baxter_nash.diagrams.config.yaml_schema import ConfigError, dump_typed, load_typed, read_text
-
-WORLDS = ("welded", "contact")
-MASS_SCALE_RANGE = (0.01, 100.0)
-PAYLOAD_MAX_KG = 200.0
-
-
-@dataclass
-class ArmModel:
-    """How a Baxter model departs from the manufacturer's figures.
-
-    mass_scale: every link's mass and inertia times this. payload_kg: a solid sphere
-    of this mass welded at the gripper point. link_perturbation: a relative level by
-    which each link's mass, rotational inertia and centre of mass are perturbed at
-    random (drawn from the scenario's seed; see `link_changes`). damping_scale: the
-    joints' damping (the URDF's 0.7 N m s/rad) times this. with_gripper: the contact
-    world's gripper carried as one rigid body (its articulated fingers only in the
-    contact world itself); payload_offset_m: the payload's centre this far beyond the
-    gripper frame along its z (the gripper's grasp point is models.GRIPPER.tcp_offset).
-    """
-
-    mass_scale: float = 1.0
-    payload_kg: float = 0.0
-    link_perturbation: float = 0.0
-    damping_scale: float = 1.0
-    with_gripper: bool = False
-    payload_offset_m: float = 0.0
-
-    def validate(self, prefix):
-        check_number(f"{prefix}.mass_scale", self.mass_scale, *MASS_SCALE_RANGE)
-        check_number(f"{prefix}.payload_kg", self.payload_kg, 0.0, PAYLOAD_MAX_KG,
-                     low_open=False)
-        check_number(f"{prefix}.link_perturbation", self.link_perturbation, 0.0, 0.5,
-                     low_open=False)
-        check_number(f"{prefix}.damping_scale", self.damping_scale, 0.0, 100.0, low_open=False)
-        check_number(f"{prefix}.payload_offset_m", self.payload_offset_m, -1.0, 1.0,
-                     low_open=False)
-        if not isinstance(self.with_gripper, bool):
-            raise ConfigError(f"{prefix}.with_gripper: {self.with_gripper!r} is invalid; write "
-                              "true or false")
-
-    def link_changes(self, seed, stream):
-        """{link: models.LinkChange} drawn at this level from (seed, stream): mass and
-        inertia factors 1 + level N(0, 1) (at least 0.5), and the centre of mass moved
-        by level |com| N(0, I/3) in the link frame. Empty at level 0."""
-        if not self.link_perturbation:
-            return {}
-        rng = np.random.default_rng([seed, stream])
-        level = self.link_perturbation
-        changes = {}
-        for name, com in zip(models.ARM.link_names, models.ARM.link_coms):
-            m, i = np.maximum(0.5, 1.0 + level * rng.standard_normal(2))
-            offset = level * np.linalg.norm(com) * rng.standard_normal(3) / np.sqrt(3.0)
-            changes[name] = models.LinkChange(float(m), float(i), tuple(offset.tolist()))
-        return changes
+from baxter_nash.diagrams.controllers import CONTROLLERS, Controller, Nash
+from baxter_nash.diagrams.hardware import Hardware
+from baxter_nash.diagrams.world import WORLDS, Welded, World, default_plant_config
 
 
 def _default_simulator():
@@ -85,21 +31,11 @@ def _default_simulator():
                            accuracy=1e-10, use_error_control=True)
 
 
-def default_plant_config():
-    return MultibodyPlantConfig(time_step=0.0, discrete_contact_approximation="lagged",
-                                use_sampled_output_ports=False)
-
-
 def as_welded(scenario):
-    """The scenario's linearisable counterpart, on a continuous plant and without the
-    hardware slot: a contact world becomes the welded world whose arm carries the gripper
-    as one rigid body (fingers on the block, as the controller's model has it)."""
-    if scenario.world != "contact":
-        return dataclasses.replace(scenario, hardware=None, plant_config=default_plant_config())
-    return dataclasses.replace(
-        scenario, world="welded", hardware=None, plant_config=default_plant_config(),
-        plant=dataclasses.replace(scenario.plant, with_gripper=True),
-        controller_model=dataclasses.replace(scenario.controller_model, with_gripper=True))
+    """The scenario's linearisable counterpart: its world's welded counterpart, on a
+    continuous plant and on the ideal arm's hardware (see each world's
+    `welded_counterpart`)."""
+    return scenario.world.welded_counterpart(scenario)
 
 
 @dataclass
@@ -107,11 +43,10 @@ class Scenario:
     """The pick-and-place run. See README and scenarios/example.yaml for every field."""
 
     controller: Controller = field(default_factory=Nash)
-    hardware: typing.Optional[Hardware] = None
-    world: str = "welded"            # "welded": block welded (exact checks); "contact"
-    grasp: Grasp = field(default_factory=Grasp)    # the contact world's grasp
-    plant: ArmModel = field(default_factory=ArmModel)              # the simulated arm
-    controller_model: ArmModel = field(default_factory=ArmModel)   # the controller's model
+    world: World = field(default_factory=Welded)
+    hardware: Hardware = field(default_factory=Hardware)
+    plant: ArmDeviation = field(default_factory=ArmDeviation)              # the simulated arm
+    controller_model: ArmDeviation = field(default_factory=ArmDeviation)   # the controller's model
     seed: int = 0                    # seeds q(0) = q_des(0) + initial_error * U(0,1)^n
     initial_error: float = 0.05      # rad
     duration: float = 24.0           # simulated time, s
@@ -120,23 +55,24 @@ class Scenario:
     simulator_config: SimulatorConfig = field(default_factory=_default_simulator)
     plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
 
+    @property
+    def n_joints(self):
+        """The arm's number of joints, from its description."""
+        return models.ARM.n_joints
+
     def validate(self):
         """Raise ConfigError naming the first bad field; returns self."""
         if not isinstance(self.controller, CONTROLLERS) and not hasattr(self.controller,
                                                                          "add_to"):
             raise ConfigError(f"controller: {self.controller!r} is not a controller; choose "
                               + ", ".join(f"!{c.__name__}" for c in CONTROLLERS))
-        self.controller.validate("controller")
-        if self.hardware is not None:
-            self.hardware.validate("hardware")
-            self._validate_rates()
-        if self.world not in WORLDS:
-            raise ConfigError(f"world: {self.world!r} is invalid; choose one of "
-                              f"{', '.join(WORLDS)}")
-        self.grasp.validate("grasp")
-        if self.world == "contact" and not self.plant_config.time_step:
-            raise ConfigError("plant_config.time_step: 0.0 is invalid for world: contact; the "
-                              "contact world is a discrete plant (SAP), e.g. 0.001")
+        self.controller.validate("controller", self.n_joints)
+        self.hardware.validate(self.n_joints, "hardware")
+        self._validate_rates()
+        if not isinstance(self.world, WORLDS) and not hasattr(self.world, "add_to"):
+            raise ConfigError(f"world: {self.world!r} is not a world; choose "
+                              + ", ".join(f"!{w.__name__}" for w in WORLDS))
+        self.world.validate(self)
         self.plant.validate("plant")
         self.controller_model.validate("controller_model")
         check_number("seed", self.seed, 0, low_open=False, integer=True)
@@ -186,66 +122,51 @@ class Scenario:
         return self.plant == self.controller_model
 
     def as_dict(self):
+        """The scenario as plain data (what metrics.json records); a controller or world
+        from outside the package is recorded by its tag and fields."""
         from pydrake.common.yaml import yaml_load
-        if isinstance(self.controller, CONTROLLERS):
-            return yaml_load(data=dump_scenario(self))
-        # A controller from outside the package: recorded, though no file can select it.
-        c = self.controller
-        d = yaml_load(data=dump_scenario(dataclasses.replace(self, controller=Nash())))
-        d["controller"] = {"_tag": f"!{type(c).__name__}",
-                           **(dataclasses.asdict(c) if dataclasses.is_dataclass(c) else {})}
+        outside = _outside_slots(self)
+        inside = dataclasses.replace(self, **{k: type(getattr(Scenario(), k))() for k in outside})
+        d = yaml_load(data=dump_typed(inside))
+        for k, v in outside.items():
+            d[k] = {"_tag": f"!{type(v).__name__}",
+                    **(dataclasses.asdict(v) if dataclasses.is_dataclass(v) else {})}
         return d
 
 
-# Keys of the earlier flat scenario layout, and where each now lives.
-_MOVED = {
-    "preset": "controller: !Nash {preset: ...}", "alpha": "controller: !Nash {alpha: ...}",
-    "n_players": "controller: !Nash {n_players: ...}",
-    "horizon": "controller: !Nash {horizon: ...}", "weights": "controller: !Nash {weights: ...}",
-    "integrator": "simulator_config: {integration_scheme: ...}",
-    "accuracy": "simulator_config: {accuracy: ...}",
-    "max_step": "simulator_config: {max_step_size: ...}",
-    "saturate": "hardware: {saturation: true}",
-}
+def _outside_slots(scenario):
+    """{slot: value} of the slots holding a choice that is not one of the package's."""
+    return {name: getattr(scenario, name) for name, kinds in
+            (("controller", CONTROLLERS), ("world", WORLDS))
+            if type(getattr(scenario, name)) not in kinds}
 
 
-def _refuse_old_layout(text, name):
-    """ConfigError naming the new key for a file written for the earlier layout."""
-    import yaml
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError:
-        return
-    if not isinstance(data, dict):
-        return
-    for key, where in _MOVED.items():
-        if key in data:
-            raise ConfigError(f"{name}: field '{key}' has moved: write {where}")
-    ctrl = data.get("controller")
-    if isinstance(ctrl, dict) and ctrl and set(ctrl) <= {"mass_scale", "payload_kg"}:
-        raise ConfigError(f"{name}: field 'controller' now selects the controller (!Nash, "
-                          "!InverseDynamicsPD, ...); the controller's model of the arm is "
-                          "'controller_model: {mass_scale: ..., payload_kg: ...}'")
+def load_scenario(filename, overrides=(), base=None):
+    """A validated Scenario from a YAML file (fields absent keep `base`'s values), with
+    each override (YAML text, as `--set` gives it) applied over it in turn."""
+    return load_scenario_text(read_text(filename), f"config {filename}", base, overrides)
 
 
-def load_scenario(filename, base=None):
-    """A validated Scenario from a YAML file; fields absent keep `base`'s values."""
-    return load_scenario_text(read_text(filename), f"config {filename}", base)
-
-
-def load_scenario_text(text, name="config", base=None):
-    """A validated Scenario from YAML text; `name` says where it came from in errors."""
-    _refuse_old_layout(text, name)
+def load_scenario_text(text, name="config", base=None, overrides=()):
+    """A validated Scenario from YAML text and overrides; `name` says where it came from."""
     cfg = load_typed(Scenario, text, base or Scenario(), name)
-    return cfg.validate()
+    return apply_overrides(cfg, overrides)
+
+
+def apply_overrides(scenario, overrides):
+    """The scenario with each YAML override applied over it in turn
+    (yaml_load_typed(data=override, defaults=scenario)), validated."""
+    for override in overrides:
+        scenario = load_typed(Scenario, override, scenario, f"--set {override!r}")
+    return scenario.validate()
 
 
 def dump_scenario(scenario):
     """The scenario as YAML (reload it with load_scenario)."""
-    if isinstance(scenario.controller, CONTROLLERS):
+    outside = _outside_slots(scenario)
+    if not outside:
         return dump_typed(scenario)
     import yaml
-    return (f"# controller {type(scenario.controller).__name__} is not one of the package's; "
-            "this file records the run but cannot be loaded as is\n"
-            + yaml.safe_dump(scenario.as_dict(), sort_keys=False))
-
+    names = ", ".join(type(v).__name__ for v in outside.values())
+    return (f"# {names} is not one of the package's choices; this file records the run but "
+            "cannot be loaded as is\n" + yaml.safe_dump(scenario.as_dict(), sort_keys=False))

@@ -33,7 +33,7 @@ class ArmDescription:
     short_names: tuple       # the paper's names of the same joints
     home_q: tuple            # a relaxed posture, rad
     gripper_frame: str       # tool centre point, the task's targets
-    hand_frame: str
+    instance_name: str       # the model instance the URDF adds
     link_names: tuple        # the links that carry mass
     link_coms: tuple         # their centres of mass in the link frames, m
 
@@ -55,7 +55,7 @@ def _baxter_left_arm():
         short_names=tuple(j["name"] for j in table["joint"]),
         # Baxter's usual "neutral" arm pose, above the table.
         home_q=(0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0),
-        gripper_frame="left_gripper", hand_frame="left_hand",
+        gripper_frame="left_gripper", instance_name="baxter_left_arm",
         link_names=tuple(link["name"] for link in table["link"]),
         link_coms=tuple(tuple(link["com"]) for link in table["link"]))
 

@@ -21,6 +21,8 @@ controller: !Nash        # or !InverseDynamicsPD (kp, kd per joint, or matched: 
   #   r21: 1.0
   #   r22: 7.5
   #   allow_indefinite: true
+world: !Welded {}        # or !Contact {grasp: {finger_force_n: 15.0, payload_known: true, ...}}
+hardware: {}             # every effect off: the ideal arm (see scenarios/baxter_twin.yaml)
 seed: 7
 initial_error: 0.05      # rad, q(0) = q_des(0) + initial_error * U(0,1)^7
 duration: 24.0           # s

@@ -7,11 +7,11 @@ controller: !NashIntegral
   cancel_damping: false       # W2 damps itself within 0.86 ms, faster than the SEA lag
   r_scale: 0.001              # a tenth of the derived design's input weights
   integral_weights: [300000.0, 150000.0]   # 100 times the derived integral weight
-world: contact
-grasp:
-  finger_force_n: 15.0
-  payload_known: true
-  dwell_s: 1.0
+world: !Contact
+  grasp:
+    finger_force_n: 15.0
+    payload_known: true
+    dwell_s: 1.0
 plant:
   link_perturbation: 0.05     # ASSUMPTION, as in baxter_twin.yaml
 plant_config:

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""The project's loops against an all-C++ Drake loop (diagrams.performance): interleaved
+"""The project's loops against an all-C++ Drake loop (diagrams.studies.performance): interleaved
 repetitions, the ratios, the controller step, the build and the start-up time, as JSON.
 
     .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--out FILE]

@@ -69,7 +69,7 @@ def assert_same_table(rows, reference):
 
 def test_campaign_expands_deterministically(campaign_file):
     plan = load_campaign(campaign_file)
-    assert plan.size == RUNS and plan.labels == ["Nash", "InverseDynamicsPD (matched)"]
+    assert plan.size == RUNS and plan.labels == ["Nash (default)", "InverseDynamicsPD (matched)"]
     a, b = plan.run(5), load_campaign(campaign_file).run(5)
     assert a.values == b.values and dump_scenario(a.scenario) == dump_scenario(b.scenario)
     # common random numbers: run 4 and 5 differ only in the controller
@@ -142,7 +142,7 @@ def test_a_killed_campaign_resumes_to_the_same_table(campaign_file, one_worker, 
 def test_a_run_that_raises_is_recorded_not_fatal(campaign_file, tmp_path, monkeypatch):
     from dask.distributed import Client, LocalCluster
     import importlib
-    simulate_module = importlib.import_module("diagrams.simulate")
+    simulate_module = importlib.import_module("baxter_nash.diagrams.run.simulate")
     real = simulate_module.simulate
 
     def fragile(scenario, **kw):
@@ -218,11 +218,14 @@ BAD = {
     "unknown distribution": ("vary:\n  - {field: plant.mass_scale, distribution: !Beta {}}\n",
                              "vary[0].distribution: unknown type !Beta"),
     "missing field": ("vary:\n  - {field: plant.mass_scal, values: [1.0]}\n",
-                      "vary[0].field: plant.mass_scal: ArmModel has no field 'mass_scal'"),
-    "no hardware": ("vary:\n  - {field: hardware.command_latency_s, values: [0.001]}\n",
-                    "vary[0].field: hardware.command_latency_s: nothing has no field"),
-    "not a number": ("vary:\n  - {field: world, values: [1.0]}\n",
-                     "vary[0].field: world is a str, not a number"),
+                      "vary[0].field: plant.mass_scal: ArmDeviation has no field 'mass_scal'"),
+    "no weights": ("vary:\n  - {field: controller.weights.r11, values: [2.0]}\n",
+                   "vary[0].field: controller.weights.r11: nothing has no field"),
+    "latency without a rate": ("vary:\n  - {field: hardware.command_latency_s, values: [0.001]}\n",
+                               "hardware.command_latency_s: 0.001 is invalid; a latency needs a "
+                               "sampled controller"),
+    "not a number": ("vary:\n  - {field: hardware.gravity_model, values: [1.0]}\n",
+                     "vary[0].field: hardware.gravity_model is a str, not a number"),
     "two ways": ("vary:\n  - {field: plant.mass_scale, values: [1.0], grid: {num: 2}}\n",
                  "vary[0]: give exactly one of values, grid or distribution"),
     "draw out of range": ("samples: 50\nvary:\n  - {field: plant.mass_scale, distribution: "

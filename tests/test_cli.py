@@ -88,8 +88,8 @@ def test_unknown_preset(capsys):
     ("controller: !Nash {preset: bogus}\n", ["controller.preset: 'bogus' is invalid"]),
     ("duration: -2.0\n", ["duration: -2.0 is invalid"]),
     ("plant:\n  mass_scale: -1.0\n", ["plant.mass_scale"]),
-    ("preset: paper\n", ["'preset' has moved", "controller: !Nash"]),
-    ("controller:\n  mass_scale: 1.1\n", ["controller_model"]),
+    ("preset: paper\n", ["preset: unknown field of Scenario", "known fields: controller"]),
+    ("controller:\n  mass_scale: 1.1\n", ["controller.mass_scale: unknown field of Nash"]),
     ("controller: !Bogus {}\n", ["controller", "!Bogus", "!Nash"]),
 ])
 def test_bad_config_file(capsys, tmp_path, text, needles):

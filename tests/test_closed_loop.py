@@ -7,7 +7,7 @@ import scipy.linalg as sla
 from baxter_nash import analysis as an
 from baxter_nash import diagrams
 from baxter_nash import models
-from baxter_nash.diagrams import ArmModel, Hardware, InverseDynamicsPD, Nash, Scenario
+from baxter_nash.diagrams import ArmDeviation, Hardware, InverseDynamicsPD, Nash, Scenario
 from baxter_nash.systems import SmoothJointTrajectory
 
 
@@ -17,7 +17,7 @@ def paper_run():
 
 
 def game_of(run):
-    return run.loop.controller.game
+    return run.loop.controller.setup
 
 
 def linear_prediction(A_cl, e0, t):
@@ -117,7 +117,7 @@ def test_finite_horizon_mode_matches_its_values():
         assert r.J[-1, i] == pytest.approx(0.5 * e0 @ P0 @ e0, rel=1e-4)
     # The error follows e' = (A - sum_i B_i K_i(t)) e, integrated independently.
     from scipy.integrate import solve_ivp
-    g = game_of(r).game
+    g = game_of(r).lq_game
     sol = solve_ivp(lambda t, e: g.closed_loop(dre.K_at(t)) @ e, (0, cfg.duration), e0,
                     t_eval=r.t, rtol=1e-11, atol=1e-13)
     assert np.max(np.abs(r.series["e"] - sol.y.T)) <= 1e-6
@@ -181,9 +181,9 @@ def test_metrics_schema(paper_run, tmp_path):
 
 def test_saturation_reports_time_saturated():
     # A model three times too heavy asks for more torque than the limits allow.
-    cfg = Scenario(controller=Nash(preset="default"), hardware=Hardware(saturation=True),
-                   duration=6.0, controller_model=ArmModel(mass_scale=3.0),
-                   plant=ArmModel(mass_scale=3.0))
+    cfg = Scenario(controller=Nash(preset="default"), hardware=Hardware(gravity_compensation="robot", saturation=True),
+                   duration=6.0, controller_model=ArmDeviation(mass_scale=3.0),
+                   plant=ArmDeviation(mass_scale=3.0))
     r = diagrams.simulate(cfg)
     lim = np.array(list(r.metrics["effort_limit_nm"].values()))
     applied, demanded = r.series["tau_applied"], r.series["tau_demanded"]
@@ -200,15 +200,15 @@ def test_saturation_reports_time_saturated():
 def test_custom_weights_reproduce_the_paper_preset_and_are_validated():
     paper = Nash(preset="paper").solve(24.0)[1]
     with pytest.warns(an.IndefiniteWeightWarning, match=r"Q\[0\]"):
-        mine = Nash(weights=diagrams.GameWeights(allow_indefinite=True)).game()
+        mine = Nash(weights=diagrams.GameWeights(allow_indefinite=True)).lq_game()
     mine = an.solve_nash_care(mine)
     for a, b in zip(paper.K, mine.K):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
     with pytest.raises(diagrams.ConfigError, match=r"controller.weights.q11/q12/q22: not "
                        r"positive semi-definite.*controller.weights.allow_indefinite"):
-        Nash(weights=diagrams.GameWeights()).game()
+        Nash(weights=diagrams.GameWeights()).lq_game()
     with pytest.raises(diagrams.ConfigError,
                        match=r"controller.weights.r22: must be positive definite"):
-        Nash(weights=diagrams.GameWeights(r22=-1.0)).game()
+        Nash(weights=diagrams.GameWeights(r22=-1.0)).lq_game()
     with pytest.raises(diagrams.ConfigError, match=r"controller.weights.l12: .* give 7"):
         Scenario(controller=Nash(weights=diagrams.GameWeights(l12=[1.0]))).validate()

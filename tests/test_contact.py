@@ -8,7 +8,7 @@ import pytest
 
 from baxter_nash import diagrams
 from baxter_nash import models
-from baxter_nash.diagrams import ArmModel, Nash, Scenario
+from baxter_nash.diagrams import ArmDeviation, Nash, Scenario
 from baxter_nash.diagrams import cli
 from baxter_nash.diagrams.stability import equilibrium as eq
 from baxter_nash.diagrams.run.simulate import ideal_of
@@ -32,7 +32,7 @@ def test_the_block_is_picked_carried_over_the_obstacle_and_placed(main_job, meas
         measured(f"main job: block {key}", b[key])
     measured("main job: simulation wall time (s), real-time factor",
              [m["wall_time_s"], m["real_time_factor"]])
-    assert m["status"]["status"] == "ok" and m["config"]["world"] == "contact"
+    assert m["status"]["status"] == "ok" and m["config"]["world"]["_tag"] == "!Contact"
     assert b["grasped"] and b["lifted"] and not b["block_dropped"]
     assert b["distance_to_marker_m"] <= 0.01 and b["tilt_deg"] <= 5.0
     assert b["carried_translation_m"] <= 0.002 and b["carried_rotation_deg"] <= 2.0
@@ -69,7 +69,8 @@ def test_the_replay_shows_physics_and_contact_forces(main_job):
 
 def _pick(**grasp):
     base = diagrams.load_scenario(PICK)
-    return dataclasses.replace(base, grasp=dataclasses.replace(base.grasp, **grasp))
+    world = dataclasses.replace(base.world, grasp=dataclasses.replace(base.world.grasp, **grasp))
+    return dataclasses.replace(base, world=world)
 
 
 def test_a_grip_too_weak_drops_the_block_and_says_when_and_where(measured):
@@ -94,9 +95,9 @@ def test_an_unknown_payload_sags_as_the_stability_prediction_says(measured):
     sag = run.q[k] - q_lift
     predicted = eq.equilibrium_loop(Scenario(
         controller=Nash(preset="paper"),
-        plant=ArmModel(with_gripper=True, payload_kg=scene.BLOCK_MASS,
+        plant=ArmDeviation(with_gripper=True, payload_kg=scene.BLOCK_MASS,
                        payload_offset_m=models.GRIPPER.tcp_offset),
-        controller_model=ArmModel(with_gripper=True)), q_des=q_lift)[2][:7] - q_lift
+        controller_model=ArmDeviation(with_gripper=True)), q_des=q_lift)[2][:7] - q_lift
     big = np.abs(predicted) > 0.02
     measured("unknown block: sag / predicted sag on the joints sagging over 0.02 rad",
              sag[big] / predicted[big])
@@ -109,10 +110,10 @@ def test_an_unknown_payload_sags_as_the_stability_prediction_says(measured):
 
 def test_the_contact_world_needs_a_discrete_plant():
     with pytest.raises(diagrams.ConfigError, match="plant_config.time_step: 0.0 is invalid"):
-        Scenario(world="contact").validate()
+        Scenario(world=diagrams.Contact()).validate()
     with pytest.raises(diagrams.ConfigError, match="grasp.finger_force_n"):
         dataclasses.replace(diagrams.load_scenario(PICK),
-                            grasp=diagrams.contact.Grasp(finger_force_n=-1.0)).validate()
+                            world=diagrams.Contact(diagrams.Grasp(finger_force_n=-1.0))).validate()
 
 
 def test_the_contact_world_on_the_twin_runs_beside_its_ideal_contact_run(tmp_path, capsys):
@@ -120,11 +121,11 @@ def test_the_contact_world_on_the_twin_runs_beside_its_ideal_contact_run(tmp_pat
     run keeps the discrete plant its contact needs (a continuous one is refused)."""
     twin = diagrams.load_scenario(PICK)
     ideal = ideal_of(dataclasses.replace(
-        twin, hardware=diagrams.Hardware(control_rate_hz=1000.0)))
-    assert ideal.world == "contact" and ideal.plant_config.time_step == 0.001
-    assert ideal.hardware is None
+        twin, hardware=diagrams.Hardware(gravity_compensation="robot", control_rate_hz=1000.0)))
+    assert isinstance(ideal.world, diagrams.Contact) and ideal.plant_config.time_step == 0.001
+    assert ideal.hardware.is_ideal
     f = tmp_path / "twin_contact.yaml"
-    f.write_text(open(PICK).read() + "hardware: {control_rate_hz: 1000.0}\nduration: 1.0\n")
+    f.write_text(open(PICK).read() + "hardware: {control_rate_hz: 1000.0, gravity_compensation: robot}\nduration: 1.0\n")
     assert cli.main(["run", "--config", str(f), "--no-replay", "--out", str(tmp_path / "o")]) == 0
     capsys.readouterr()
     m = json.loads((tmp_path / "o" / "metrics.json").read_text())

@@ -22,8 +22,11 @@ class SpringsAndGravity:
 
     w: float = 6.0
 
-    def validate(self, prefix="controller"):
+    def validate(self, prefix, n_joints):
         return self
+
+    def label(self):
+        return f"springs and gravity at {self.w:g} rad/s"
 
     def gains(self, model):
         ctx = model.CreateDefaultContext()
@@ -72,7 +75,7 @@ def test_a_controller_from_outside_the_package_runs_through_the_builder():
         ref = kp * (run.q_des[k] - run.q[k]) + kd * (run.v_des[k] - run.v[k]) + g
         np.testing.assert_allclose(run.tau[k], ref, rtol=1e-9, atol=1e-9)
     # The robot's own gravity compensation refuses it: it includes g(q) already.
-    twin = Scenario(controller=SpringsAndGravity(), hardware=diagrams.Hardware())
+    twin = Scenario(controller=SpringsAndGravity(), hardware=diagrams.Hardware(gravity_compensation="robot"))
     with pytest.raises(diagrams.ConfigError, match="double compensation"):
         diagrams.build_closed_loop(twin)
 
@@ -92,13 +95,3 @@ def test_scenario_file_selects_matched_inverse_dynamics_pd(tmp_path, capsys, mea
     measured("max |q_Nash - q_IDPD matched| over 8 s (rad)", np.max(np.abs(a["q"] - b["q"])))
     assert np.max(np.abs(a["q"] - b["q"])) <= 1e-6
     assert "u1" in a.files and "u1" not in b.files
-
-
-def test_old_layout_is_refused_naming_the_new_key(tmp_path):
-    f = tmp_path / "old.yaml"
-    f.write_text("controller:\n  mass_scale: 1.1\n")
-    with pytest.raises(diagrams.ConfigError, match="controller_model"):
-        diagrams.load_scenario(f)
-    f.write_text("integrator: runge_kutta3\n")
-    with pytest.raises(diagrams.ConfigError, match="simulator_config"):
-        diagrams.load_scenario(f)

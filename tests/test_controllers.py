@@ -11,14 +11,14 @@ from baxter_nash import diagrams
 from baxter_nash import models
 from baxter_nash.analysis import games, integral_design
 from baxter_nash.analysis.alpha_choice import sampled_response
-from baxter_nash.diagrams import ArmModel, InverseDynamicsPD, Nash, NashIntegral, PDGravity, Scenario, TeamLQR
+from baxter_nash.diagrams import ArmDeviation, InverseDynamicsPD, Nash, NashIntegral, PDGravity, Scenario, TeamLQR
 from baxter_nash.diagrams import cli
 from baxter_nash.diagrams.studies import compare
 from baxter_nash.diagrams.controllers import pd_gravity
 from baxter_nash.systems import SmoothJointTrajectory
 from arm_bounds import acceleration_budget
 
-HEAVY = ArmModel(mass_scale=1.2, payload_kg=1.0)
+HEAVY = ArmDeviation(mass_scale=1.2, payload_kg=1.0)
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +30,7 @@ def test_a_vanishing_integral_weight_gives_back_the_nash_law(nash_run, measured)
     tiny = NashIntegral(game=Nash(preset="paper"), integral_weights=[1e-10, 1e-10], r_scale=1.0)
     game, sol = tiny.solve()
     K = sum(sol.K)
-    K_nash = sum(nash_run.loop.controller.game.solution.K)
+    K_nash = sum(nash_run.loop.controller.setup.solution.K)
     np.testing.assert_allclose(K[:, 7:], K_nash, rtol=1e-3, atol=1e-6)
     assert np.max(np.abs(K[:, :7])) < 1e-3
     run = diagrams.simulate(Scenario(controller=tiny))
@@ -45,9 +45,9 @@ def test_the_team_lqr_is_pareto_better_than_the_nash_pair(nash_run, measured):
     assert team_sum <= nash_sum
     # The sum of the players' cost matrices under the team gains is the team's own
     # Riccati solution (a second computation of the same value).
-    sol = run.loop.controller.game.solution
+    sol = run.loop.controller.setup.solution
     np.testing.assert_allclose(sum(sol.P), sol.value, rtol=1e-8, atol=1e-10)
-    e0 = run.loop.controller.game.e0
+    e0 = run.loop.controller.setup.e0
     assert team_sum == pytest.approx(0.5 * e0 @ sol.value @ e0, rel=1e-6)
 
 
@@ -60,7 +60,7 @@ def test_nash_integral_holds_a_heavier_arm_where_the_paper_law_sags(measured):
                                       plant=HEAVY))
     assert held.status.ok
     assert max(held.metrics["final_error_rad"].values()) <= 1e-3
-    game, sol = held.loop.controller.game.game, held.loop.controller.game.solution
+    game, sol = held.loop.controller.setup.lq_game, held.loop.controller.setup.solution
     measured("mass x1.2 + 1 kg: NashIntegral's largest final error (rad)",
              max(held.metrics["final_error_rad"].values()))
     measured("its certificate's relative residual", an.certify_nash(game, sol).relative_residual)
@@ -75,7 +75,7 @@ def _plant(model):
 
 
 def _design_inputs():
-    nominal, arm = _plant(ArmModel())
+    nominal, arm = _plant(ArmDeviation())
     true, _ = _plant(HEAVY)
     cn, ct = nominal.CreateDefaultContext(), true.CreateDefaultContext()
     nominal.SetPositions(cn, models.ARM.home)
@@ -118,7 +118,7 @@ def test_drake_holds_the_heavier_arm_as_the_linear_design_predicts_once_its_gain
     disturbance, _ = _design_inputs()
     game, sol = NashIntegral(game=Nash(preset="paper")).solve()
     n, B, K = 7, game.B[0], sum(sol.K)
-    gain_error = np.linalg.solve(_mass_matrix_at_home(HEAVY), _mass_matrix_at_home(ArmModel()))
+    gain_error = np.linalg.solve(_mass_matrix_at_home(HEAVY), _mass_matrix_at_home(ArmDeviation()))
     for label, input_gain, low, high in (("exact input", np.eye(n), 1.2, 1.4),
                                          ("with the gain error", gain_error, 0.97, 1.06)):
         M = np.zeros((game.n + 1, game.n + 1))
@@ -179,11 +179,12 @@ def test_bad_controller_specs_are_refused_naming_the_field(tmp_path, text, match
 
 def test_compare_writes_its_table_figures_and_margins(tmp_path, capsys):
     f = tmp_path / "cmp.yaml"
-    f.write_text("duration: 9.0\ntrajectory_duration: 9.0\n"
+    f.write_text("base:\n  duration: 9.0\n  trajectory_duration: 9.0\n"
+                 "  hardware: {control_rate_hz: 1000.0, saturation: true, "
+                 "gravity_compensation: robot}\n"
+                 "  plant_config: {time_step: 0.001}\n"
                  "controllers:\n  - !Nash {preset: paper}\n"
-                 "  - !InverseDynamicsPD\n    matched: {preset: paper}\n"
-                 "hardware: {control_rate_hz: 1000.0, saturation: true}\n"
-                 "plant_config: {time_step: 0.001}\n")
+                 "  - !InverseDynamicsPD\n    matched: {preset: paper}\n")
     out = tmp_path / "out"
     assert cli.main(["compare", "--config", str(f), "--out", str(out), "--no-margins"]) == 0
     capsys.readouterr()
@@ -252,7 +253,7 @@ def test_a_stiff_nash_integral_tracks_within_the_sdk_tolerance_on_the_twin(measu
     stiff = cmp.controllers[cmp.names().index("NashIntegral (stiff)")]
     game, sol = stiff.solve()
     assert an.certify_nash(game, sol).ok
-    run = diagrams.simulate(dataclasses.replace(cmp.base(), controller=stiff))
+    run = diagrams.simulate(dataclasses.replace(cmp.base, controller=stiff))
     rms = run.metrics["tracking_error_rms_after_settling_rad"]
     measured("stiff NashIntegral on the twin: worst RMS after settling (rad)", max(rms.values()))
     assert run.status.ok and max(rms.values()) < integral_design.SDK_TOLERANCE_RAD, rms

@@ -164,7 +164,7 @@ def test_stability_out_follows_the_run_rules(capsys, work, monkeypatch):
 
 BAD_INPUTS = {
     "malformed yaml": ("a: [1\n", "not valid YAML at line 2"),
-    "scalar for a mapping": ("plant: 3\n", "plant: expected a mapping of ArmModel fields"),
+    "scalar for a mapping": ("plant: 3\n", "plant: expected a mapping of ArmDeviation fields"),
     "scalar for weights": ("controller: !Nash {weights: hello}\n",
                            "controller.weights: expected a mapping of GameWeights"),
     "list for a number": ("duration: [1, 2]\n", "duration: expected a single float"),
@@ -229,11 +229,13 @@ def test_an_empty_or_comment_only_config_means_all_defaults(tmp_path, text):
 
 @pytest.mark.parametrize("word", ["yes", "no", "on", "1", "0", "'true'", "True1"])
 def test_non_booleans_are_refused_where_a_boolean_belongs(capsys, work, word):
-    for field in ("hardware: {saturation: %s}", "plant: {with_gripper: %s}",
-                  "simulator_config: {use_error_control: %s}",
-                  "grasp: {payload_known: %s}"):
+    for field, name in (("hardware: {saturation: %s}", "hardware.saturation"),
+                        ("plant: {with_gripper: %s}", "plant.with_gripper"),
+                        ("simulator_config: {use_error_control: %s}",
+                         "simulator_config.use_error_control"),
+                        ("world: !Contact {grasp: {payload_known: %s}}",
+                         "world.grasp.payload_known")):
         config = write(work / "bad.yaml", (field % word) + "\n")
-        name = field.split(":")[0] + "." + field.split("{")[1].split(":")[0]
         assert_fails_cleanly(capsys, work, ["run", "--config", config], [name, "boolean"])
 
 
@@ -275,7 +277,7 @@ def test_a_value_that_passes_validation_runs_or_fails_in_one_line(capsys, work, 
                                        str(work / f"edge{k}")])
         assert code in (0, 3), (text, err)
         assert len(err.strip().splitlines()) <= 1, err
-    sim = importlib.import_module("diagrams.simulate")
+    sim = importlib.import_module("baxter_nash.diagrams.run.simulate")
 
     def fails(*args):
         raise RuntimeError("IntegratorBase: step size 1e-300 is below the minimum\nmore")
@@ -350,7 +352,7 @@ def test_departures_describe_the_game_run_and_name_only_existing_modules(capsys,
         assert needle in text
         for module in set(re.findall(r"\b((?:analysis|diagrams|systems|models)\.[a-z_]+)\b",
                                      text)):
-            importlib.import_module(module)     # every module named exists
+            importlib.import_module(f"baxter_nash.{module}")     # every module named exists
 
 
 def test_the_solver_target_is_settable_and_relative_to_the_conditioning(capsys, work,

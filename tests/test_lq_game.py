@@ -57,7 +57,7 @@ def test_indefinite_accepted_with_warning_listing_each():
 
 
 def test_error_system_matches_eqs_10_12():
-    A, B = an.error_system(2.0)
+    A, B = an.error_system(2.0, 7)
     I = np.eye(7)
     np.testing.assert_array_equal(A[:7, :7], -2 * I)
     np.testing.assert_array_equal(A[:7, 7:], I)
@@ -67,7 +67,7 @@ def test_error_system_matches_eqs_10_12():
     # A is nilpotent for scalar alpha: all eigenvalues at zero.
     assert np.max(np.abs(np.linalg.matrix_power(A, 2))) == 0.0
     a = np.diag([1.0, 2, 3, 4, 5, 6, 7])
-    A2, _ = an.error_system(np.arange(1.0, 8.0))
+    A2, _ = an.error_system(np.arange(1.0, 8.0), 7)
     np.testing.assert_array_equal(A2[7:, :7], -a @ a)
     M = np.array([[2.0, 0.5], [0.5, 1.0]])
     A3, B3 = an.error_system(M, n_joints=2)
@@ -91,4 +91,4 @@ def test_error_system_matches_eqs_10_12():
 ])
 def test_error_system_bad_alpha(alpha, match):
     with pytest.raises(an.GameSpecError, match=match):
-        an.error_system(alpha)
+        an.error_system(alpha, 7)

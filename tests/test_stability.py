@@ -8,7 +8,7 @@ import scipy.linalg as sla
 
 from baxter_nash import models
 from baxter_nash.analysis import continuation, linearization as st
-from baxter_nash.diagrams import ArmModel, Nash, Scenario
+from baxter_nash.diagrams import ArmDeviation, Nash, Scenario
 from baxter_nash.diagrams.stability import equilibrium as eq
 from baxter_nash.diagrams.stability import report as ds
 
@@ -35,6 +35,14 @@ def report(request):
     return request.param, _report(request.param)
 
 
+def _sorted(z):
+    """Eigenvalues in a fixed order that rounding cannot swap: by real part, then imaginary
+    part, each rounded to 1e-8 (a coincident pair's real parts differ by ~1e-14, which
+    np.sort_complex would let reorder the pair's conjugates)."""
+    z = np.asarray(z)
+    return z[np.lexsort((np.round(z.imag, 8), np.round(z.real, 8)))]
+
+
 def test_linearised_equilibrium_has_the_analytic_eigenvalues(report):
     preset, r = report
     eq = r["equilibrium"]
@@ -46,8 +54,8 @@ def test_linearised_equilibrium_has_the_analytic_eigenvalues(report):
     # The analytic list is the game's A_cl, computed here independently of the report.
     game, sol = solve_game(preset)
     A_cl = game.A - sum(B @ K for B, K in zip(game.B, sol.K))
-    ref = np.sort_complex(np.linalg.eigvals(A_cl))
-    np.testing.assert_allclose(np.sort_complex(drake), ref, atol=1e-6)
+    ref = np.linalg.eigvals(A_cl)
+    np.testing.assert_allclose(_sorted(drake), _sorted(ref), atol=1e-6)
 
 
 def test_taylor_along_the_trajectory_is_A_cl(report):
@@ -81,8 +89,8 @@ def test_margins_are_bracketed_and_consistent(report):
     m = r["margins"]
     game, sol = solve_game(preset)
     exact = scenario(preset)
-    mass = lambda v: dataclasses.replace(exact, plant=ArmModel(mass_scale=v))      # noqa: E731
-    payload = lambda v: dataclasses.replace(exact, plant=ArmModel(payload_kg=v))   # noqa: E731
+    mass = lambda v: dataclasses.replace(exact, plant=ArmDeviation(mass_scale=v))      # noqa: E731
+    payload = lambda v: dataclasses.replace(exact, plant=ArmDeviation(payload_kg=v))   # noqa: E731
     assert m["mass_scale_bracketed"] and m["payload_bracketed"]
     assert 1.0 < m["mass_scale_max"] and m["mass_scale_min"] < 1.0 and m["payload_kg_max"] > 0
     # On the branch followed from the exact model: stable at each margin, lost just past it.
@@ -105,7 +113,7 @@ def test_margins_are_bracketed_and_consistent(report):
 def test_linearize_with_model_error_against_finite_differences():
     """A second method for the mismatched loop: central differences of the diagram's
     own derivatives at the equilibrium Drake's Linearize was taken about."""
-    cfg = scenario(plant=ArmModel(payload_kg=0.3))
+    cfg = scenario(plant=ArmDeviation(payload_kg=0.3))
     loop, ctx, u = eq.equilibrium_loop(cfg)
     x = np.concatenate([u[:7], np.zeros(7)])
     diagram = loop.diagram
@@ -127,7 +135,7 @@ def test_linearize_with_model_error_against_finite_differences():
 
 
 def test_unstable_configuration_gets_a_verdict_not_a_crash():
-    cfg = scenario(plant=ArmModel(mass_scale=2.0))
+    cfg = scenario(plant=ArmDeviation(mass_scale=2.0))
     r = ds.stability_report(cfg, margins=False, instants=(1.0, 5.0))
     v = r["configured_model_error"]
     assert v["stable"] is False
@@ -137,7 +145,7 @@ def test_unstable_configuration_gets_a_verdict_not_a_crash():
     # Followed from the exact model, the holding equilibrium leaves the joint limits first.
     assert v["holding_branch"]["stable"] is False
     assert "outside the joint limits" in v["holding_branch"]["note"]
-    ok = ds.stability_report(scenario(plant=ArmModel(payload_kg=0.01)),
+    ok = ds.stability_report(scenario(plant=ArmDeviation(payload_kg=0.01)),
                              margins=False, instants=(1.0, 5.0))["configured_model_error"]
     assert ok["stable"] and ok["holding_branch"]["stable"]
     assert ok["holding_branch"]["equilibrium_offset_rad"] < 0.05
@@ -188,7 +196,7 @@ def test_the_margin_stops_where_the_branch_first_leaves_the_joint_limits(measure
     from baxter_nash import diagrams
     from baxter_nash.diagrams.scenario import as_welded
     welded = as_welded(diagrams.load_scenario("scenarios/pick_and_place.yaml"))
-    assert welded.world == "welded" and welded.plant.with_gripper
+    assert isinstance(welded.world, diagrams.Welded) and welded.plant.with_gripper
     mass = lambda v: eq.with_plant(welded, mass_scale=v)   # noqa: E731
     guess, first_exit = None, None
     for v in np.arange(1.0, 1.2, 0.01):

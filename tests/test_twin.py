@@ -13,7 +13,7 @@ from baxter_nash import diagrams
 from baxter_nash import models
 from baxter_nash.analysis import linearization as lin
 from baxter_nash.analysis import sampled
-from baxter_nash.diagrams import ArmModel, Hardware, Nash, Scenario
+from baxter_nash.diagrams import ArmDeviation, Hardware, Nash, Scenario
 from baxter_nash.diagrams import cli
 from baxter_nash.diagrams.stability import equilibrium as eq
 from baxter_nash.diagrams.stability import sampled as ss
@@ -38,7 +38,7 @@ def hold(scenario, x0=None):
 
 def test_every_effect_off_reproduces_the_ideal_run(measured):
     ideal = diagrams.simulate(Scenario(duration=8.0))
-    for hw in (Hardware(), Hardware(gravity_compensation="suppressed")):
+    for hw in (Hardware(gravity_compensation="robot"), Hardware(gravity_compensation="suppressed")):
         twin = diagrams.simulate(Scenario(duration=8.0, hardware=hw))
         np.testing.assert_array_equal(twin.t, ideal.t)
         measured(f"max |q_twin - q_ideal| (rad), compensation {hw.gravity_compensation}",
@@ -55,13 +55,13 @@ def test_zero_order_hold_converges_at_first_order(measured):
     continuous run (the order a zero-order hold predicts). Without joint damping: W2
     damps itself within 0.86 ms (M/d), so with damping the first-order regime starts
     only below that period (the README's table shows the damped arm at 1 kHz)."""
-    undamped = ArmModel(damping_scale=0.0)
+    undamped = ArmDeviation(damping_scale=0.0)
     base = Scenario(duration=3.0, trajectory_duration=9.0, plant=undamped,
                     controller_model=undamped)
     ref = diagrams.simulate(base)
     errs = []
     for rate in (125.0, 250.0, 500.0):
-        run = diagrams.simulate(dataclasses.replace(base, hardware=Hardware(control_rate_hz=rate)))
+        run = diagrams.simulate(dataclasses.replace(base, hardware=Hardware(gravity_compensation="robot", control_rate_hz=rate)))
         errs.append(np.max(np.abs(run.q - ref.q)))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     measured("max |q_held - q_continuous| at 125, 250, 500 Hz (rad)", errs)
@@ -71,7 +71,7 @@ def test_zero_order_hold_converges_at_first_order(measured):
 
 def test_encoders_report_whole_ticks_below_the_true_position(measured):
     ticks = 4096
-    hw = Hardware(control_rate_hz=1000.0, sensor_rate_hz=1000.0, encoder_ticks=ticks)
+    hw = Hardware(gravity_compensation="robot", control_rate_hz=1000.0, sensor_rate_hz=1000.0, encoder_ticks=ticks)
     run = diagrams.simulate(Scenario(duration=0.5, log_period=0.001, hardware=hw,
                                      plant_config=discrete(0.001)))
     step = 2 * np.pi / ticks
@@ -87,7 +87,7 @@ def test_encoders_report_whole_ticks_below_the_true_position(measured):
 
 
 def _noise_floor(sigma):
-    hw = Hardware(control_rate_hz=1000.0, sensor_rate_hz=1000.0, position_noise_rad=sigma,
+    hw = Hardware(gravity_compensation="robot", control_rate_hz=1000.0, sensor_rate_hz=1000.0, position_noise_rad=sigma,
                   velocity_filter_hz=40.0)
     run = hold(Scenario(duration=6.0, seed=3, hardware=hw, plant_config=discrete(0.001)),
                x0=np.concatenate([models.ARM.home, np.zeros(7)]))
@@ -116,10 +116,10 @@ def test_the_delay_margin_agrees_with_the_sampled_prediction(measured):
     game, sol = Nash().solve(24.0)
     m_star = sampled.largest_stable_delay(game.A, game.B[0], sum(sol.K), h)[0]
     assert m_star == 33
-    undamped = ArmModel(damping_scale=0.0)
+    undamped = ArmDeviation(damping_scale=0.0)
     radii = []
     for m in (m_star, m_star + 1):
-        scenario = Scenario(hardware=Hardware(control_rate_hz=1 / h, command_latency_s=m * h),
+        scenario = Scenario(hardware=Hardware(gravity_compensation="robot", control_rate_hz=1 / h, command_latency_s=m * h),
                             plant=undamped, controller_model=undamped, plant_config=discrete(h))
         loop = diagrams.build_closed_loop(scenario, trajectory=HOME, log=False)
         ctx, residual = ss.discrete_equilibrium(loop, loop.diagram.CreateDefaultContext(),
@@ -142,7 +142,7 @@ def test_coulomb_friction_leaves_the_predicted_steady_error(measured):
     carries it a little further while the smoothed friction fades with it), then
     creeps only slowly (the smoothed Coulomb term is a steep viscous one below v_s)."""
     f, n = 0.1, 7
-    hw = Hardware(control_rate_hz=1000.0, coulomb_friction_nm=[f] + [0.0] * 6,
+    hw = Hardware(gravity_compensation="robot", control_rate_hz=1000.0, coulomb_friction_nm=[f] + [0.0] * 6,
                   friction_smoothing_rad_s=1e-3)
     x0 = np.concatenate([models.ARM.home, np.zeros(n)])
     x0[0] -= 0.2                               # S0 starts 0.2 rad short of q_des
@@ -151,7 +151,7 @@ def test_coulomb_friction_leaves_the_predicted_steady_error(measured):
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, models.ARM.home)
     M_inv = np.linalg.inv(plant.CalcMassMatrix(ctx))
-    K = sum(run.loop.controller.game.solution.K)
+    K = sum(run.loop.controller.setup.solution.K)
     kp = K[0, 0] + K[0, 7] * 1.0
     band = M_inv[0, 0] * f / kp
     measured("S0 error at rest, band edge (M^-1)_00 f / kp (rad)", [run.e1[-1, 0], band])
@@ -162,9 +162,9 @@ def test_coulomb_friction_leaves_the_predicted_steady_error(measured):
 
 
 def test_an_unmodelled_payload_biases_the_error_as_the_stability_report_predicts(measured):
-    payload = ArmModel(payload_kg=0.3)
+    payload = ArmDeviation(payload_kg=0.3)
     predicted = eq.equilibrium_loop(Scenario(plant=payload))[2][:7]
-    nominal = Hardware(control_rate_hz=1000.0, gravity_model="nominal")
+    nominal = Hardware(gravity_compensation="robot", control_rate_hz=1000.0, gravity_model="nominal")
     run = hold(Scenario(duration=30.0, plant=payload, hardware=nominal,
                         plant_config=discrete(0.001)))
     sag = run.q[-1] - models.ARM.home
@@ -180,7 +180,7 @@ def test_an_unmodelled_payload_biases_the_error_as_the_stability_report_predicts
 
 
 def test_latency_compensation_cuts_the_tracking_error(measured):
-    hw = Hardware(control_rate_hz=1000.0, command_latency_s=0.004, sensor_rate_hz=1000.0)
+    hw = Hardware(gravity_compensation="robot", control_rate_hz=1000.0, command_latency_s=0.004, sensor_rate_hz=1000.0)
     rms = []
     for compensate in (False, True):
         run = diagrams.simulate(Scenario(controller=Nash(latency_compensation=compensate),
@@ -242,16 +242,16 @@ def test_bad_hardware_values_are_refused_naming_the_field(field, value, match):
 
 def test_latency_must_be_whole_periods_and_the_plant_step_the_control_period():
     with pytest.raises(diagrams.ConfigError, match=r"command_latency_s: .*whole number.*0.003"):
-        Scenario(hardware=Hardware(control_rate_hz=1000.0, command_latency_s=0.0025)).validate()
+        Scenario(hardware=Hardware(gravity_compensation="robot", control_rate_hz=1000.0, command_latency_s=0.0025)).validate()
     with pytest.raises(diagrams.ConfigError, match="plant_config.time_step"):
-        Scenario(hardware=Hardware(control_rate_hz=500.0), plant_config=discrete(0.001)).validate()
+        Scenario(hardware=Hardware(gravity_compensation="robot", control_rate_hz=500.0), plant_config=discrete(0.001)).validate()
 
 
 def test_where_drake_cannot_linearise_the_twin_the_reason_is_given():
-    two_rates = Scenario(hardware=Hardware(control_rate_hz=1000.0, sensor_rate_hz=800.0),
+    two_rates = Scenario(hardware=Hardware(gravity_compensation="robot", control_rate_hz=1000.0, sensor_rate_hz=800.0),
                          plant_config=discrete(0.001))
     assert "two rates" in ss.why_not(two_rates)
-    hybrid = Scenario(hardware=Hardware(control_rate_hz=1000.0))
+    hybrid = Scenario(hardware=Hardware(gravity_compensation="robot", control_rate_hz=1000.0))
     assert "hybrid" in ss.why_not(hybrid)
     twin = diagrams.load_scenario("scenarios/baxter_twin.yaml")
     assert ss.why_not(twin) is None

@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from baxter_nash.diagrams.controllers import Controller
+from baxter_nash.diagrams.config.validators import check_bool, check_integer
+from baxter_nash.diagrams.controllers import Controller, label_of
 from baxter_nash.diagrams.scenario import Scenario, load_scenario, load_scenario_text
 from baxter_nash.diagrams.config.yaml_schema import ConfigError, check_node, dump_typed, load_typed, read_text
 
@@ -229,10 +230,9 @@ class CampaignPlan:
 
     def _check(self):
         c = self.campaign
-        _check_int("samples", c.samples, 1, 10**7)
-        _check_int("seed", c.seed, 0, SEED_MAX)
-        if not isinstance(c.reseed, bool):
-            raise ConfigError(f"reseed: {c.reseed!r} is invalid; write true or false")
+        check_integer("samples", c.samples, 1, 10**7)
+        check_integer("seed", c.seed, 0, SEED_MAX)
+        check_bool("reseed", c.reseed)
         if not (isinstance(c.tolerance_rad, (int, float)) and c.tolerance_rad > 0):
             raise ConfigError(f"tolerance_rad: {c.tolerance_rad!r} must be a positive number")
         if c.labels and len(c.labels) != len(self.controllers):
@@ -243,7 +243,7 @@ class CampaignPlan:
                               "(labels: [...])")
         c.base.validate()
         for k, ctrl in enumerate(self.controllers):
-            ctrl.validate(f"controllers[{k}]")
+            ctrl.validate(f"controllers[{k}]", c.base.n_joints)
         seen = set()
         for k, v in enumerate(c.vary):
             self._check_varied(k, v)
@@ -340,14 +340,8 @@ class CampaignPlan:
         return f"baxter-nash campaign {campaign_file} --run {index} --out {out_dir}/run-{index}"
 
 
-def _check_int(name, value, low, high):
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise ConfigError(f"{name}: {value!r} is invalid; give an integer in [{low}, {high}]")
-
-
 def _default_labels(controllers):
-    from baxter_nash.diagrams.studies.compare import label
-    names = [label(c) for c in controllers]
+    names = [label_of(c) for c in controllers]
     if len(set(names)) == len(names):
         return names
     return [f"{n} #{k + 1}" for k, n in enumerate(names)]

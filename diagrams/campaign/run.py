@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from baxter_nash.diagrams.campaign.plan import CampaignPlan, dump_campaign
 from baxter_nash.diagrams.campaign.store import CampaignDirectory, ResultStore, flatten, record_session
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
+from baxter_nash.diagrams.run.metrics import table_row
 
 STATUS = {"ok": "ok", "diverged": "unstable", "left_joint_limits": "limits"}
 DROPPED = ("config", "versions", "schema", "joints", "ideal", "status", "controller")
@@ -49,11 +50,10 @@ def _metrics_row(metrics):
     row = {"status": STATUS[s["status"]], "status_detail": s["detail"] or None,
            "status_time_s": s["time_s"], "status_joint": s["joint"]}
     row.update(flatten({k: v for k, v in metrics.items() if k not in DROPPED}))
-    rms = [v for v in metrics["tracking_error_rms_rad"].values() if v is not None]
-    row["rms_error_rad"] = max(rms) if rms else None
-    for k, (a, b) in enumerate(zip(metrics["cost_final"] or [],
-                                   metrics["cost_predicted_optimum"] or [])):
-        row[f"cost_ratio.{k + 1}"] = a / b if b else None
+    figures = table_row(metrics)
+    row["rms_error_rad"] = figures["tracking_error_rms_max_rad"]
+    for k, ratio in enumerate(figures["cost_ratio"] or []):
+        row[f"cost_ratio.{k + 1}"] = ratio
     return row
 
 

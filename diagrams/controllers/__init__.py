@@ -2,7 +2,8 @@
 
 import typing
 
-from baxter_nash.diagrams.controllers.base import ControllerInputs, ControllerOutputs, GameSetup
+from baxter_nash.diagrams.controllers.base import (ControllerInputs, ControllerOutputs, GameSetup,
+                                                  LinearDesign, label_of)
 from baxter_nash.diagrams.controllers.inverse_dynamics_pd import InverseDynamicsPD
 from baxter_nash.diagrams.controllers.nash import GameWeights, Nash
 from baxter_nash.diagrams.controllers.nash_integral import NashIntegral
@@ -14,4 +15,4 @@ Controller = typing.Union[CONTROLLERS]
 
 __all__ = ["ControllerInputs", "ControllerOutputs", "GameSetup", "Nash", "GameWeights",
            "NashIntegral", "TeamLQR", "InverseDynamicsPD", "PDGravity", "CONTROLLERS",
-           "Controller"]
+           "Controller", "LinearDesign", "label_of"]

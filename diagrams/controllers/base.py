@@ -1,14 +1,18 @@
 """The controller slot: what the closed loop offers a controller, and what it gets back.
 
 A controller is a configuration dataclass (a tag of the scenario's `controller:` union)
-with two methods: `validate()`, raising ConfigError naming its fields, and
+with `validate(prefix, n_joints)`, raising ConfigError naming its fields, and
 `add_to(builder, inputs) -> ControllerOutputs`, which adds its systems to the builder,
 wired from `inputs`, and returns its torque port. Adding a controller to compare is one
 new class; `build_closed_loop` needs nothing else (a test adds one in the test file).
+The package's controllers also give `design(model, duration)`, their linear design asked
+of the configuration and the controller's model plant (no diagram is built), and
+`label()`, their short name in tables and figures.
 """
 
 from __future__ import annotations
 
+import collections
 import typing
 from dataclasses import dataclass, field
 
@@ -62,9 +66,9 @@ class ControllerInputs:
 
 @dataclass
 class GameSetup:
-    """A game-theoretic controller's game, its solution, and the initial error e(0)."""
+    """A game-theoretic controller's LQ game, its solution, and the initial error e(0)."""
 
-    game: LQGame
+    lq_game: LQGame
     solution: typing.Union[NashSolution, NashDRESolution]
     e0: np.ndarray
 
@@ -80,7 +84,7 @@ class ControllerOutputs:
     torque: the commanded joint torque (before the hardware slot).
     logs: ports worth logging, by name: the error `e` it acts on and each player's
       input `u1` ... `uN` for the game controllers.
-    game: the game set-up, for game controllers (costs and their optima), else None.
+    setup: the game set-up, for game controllers (costs and their optima), else None.
     includes_gravity: whether `torque` contains g(q); a robot that adds its own
       gravity compensation refuses a controller that does (double compensation).
     design: the linear error dynamics the controller is designed for, on its nominal
@@ -89,7 +93,7 @@ class ControllerOutputs:
 
     torque: OutputPort
     logs: dict = field(default_factory=dict)
-    game: typing.Optional[GameSetup] = None
+    setup: typing.Optional[GameSetup] = None
     includes_gravity: bool = True
     design: typing.Optional["LinearDesign"] = None
 
@@ -129,3 +133,30 @@ def initial_error(D, trajectory, x0):
     """e(0) = D [q_des(0); v_des(0); q(0); v(0)] for an error map D (eqs. (2)-(3))."""
     q_des, v_des, _ = trajectory.eval(0.0)
     return D @ np.concatenate([q_des, v_des, x0])
+
+
+class SolvedGames:
+    """A bounded cache of a controller's solved games, keyed by its settings' text: a
+    rebuilt loop does not solve again, and a long-lived campaign worker keeps at most
+    `maxsize` (the least recently used go first)."""
+
+    def __init__(self, maxsize=32):
+        self.maxsize = maxsize
+        self._solved = collections.OrderedDict()
+
+    def get(self, key, solve):
+        """The cached value of `key`, or solve() stored under it."""
+        if key in self._solved:
+            self._solved.move_to_end(key)
+            return self._solved[key]
+        value = self._solved[key] = solve()
+        if len(self._solved) > self.maxsize:
+            self._solved.popitem(last=False)
+        return value
+
+
+def label_of(controller):
+    """The controller's label(): its short name in tables, figures and summaries (a
+    controller from outside the package without one is named by its class)."""
+    label = getattr(controller, "label", None)
+    return label() if callable(label) else type(controller).__name__

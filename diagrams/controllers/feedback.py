@@ -72,7 +72,6 @@ def add_computed_torque(builder, inputs, vdot_desired, u_ports, name="torque_law
         builder.Connect(u, mux.get_input_port(i + 1))
     builder.Connect(mux.get_output_port(), command.acceleration_and_players)
     law = builder.AddNamedSystem(name, InverseDynamics(inputs.model))
-    law.plant_model = inputs.model   # InverseDynamics does not keep its plant alive
     builder.Connect(inputs.state, law.get_input_port_estimated_state())
     builder.Connect(command.vdot_command, law.get_input_port_desired_acceleration())
     return law.get_output_port_generalized_force(), command.vdot_command
@@ -126,12 +125,26 @@ def add_game_controller(builder, inputs, game, solution, alpha, latency_compensa
     return game_outputs(inputs, torque, error.e, players, GameSetup(game, solution, e0))
 
 
+def game_design(game, solution):
+    """A game controller's linear design at t = 0: e' = A e + B_1 w, w = -sum_i K_i e."""
+    from baxter_nash.diagrams.controllers.base import LinearDesign
+    return LinearDesign(game.A, game.B[0], sum(solution.K_at(0.0)))
+
+
+class GameController:
+    """What the game controllers share: their linear design is that of their solved game
+    (`self.solve(duration)`), whatever the model."""
+
+    def design(self, model, duration=None):
+        """e' = A e + B_1 w, w = -sum_i K_i(0) e of the solved game (model-free)."""
+        return game_design(*self.solve(duration))
+
+
 def game_outputs(inputs, torque, e_port, players, setup):
     """A game controller's ControllerOutputs: its torque, the error its players act on
     and their inputs as logs, its game set-up, and its linear design at t = 0."""
-    from baxter_nash.diagrams.controllers.base import ControllerOutputs, LinearDesign
-    game, solution = setup.game, setup.solution
+    from baxter_nash.diagrams.controllers.base import ControllerOutputs
     logs = {"e": e_port, **{f"u{i + 1}": p.u for i, p in enumerate(players)}}
-    return ControllerOutputs(torque=torque, logs=logs, game=setup,
+    return ControllerOutputs(torque=torque, logs=logs, setup=setup,
                              includes_gravity=not inputs.gravity_by_hardware,
-                             design=LinearDesign(game.A, game.B[0], sum(solution.K_at(0.0))))
+                             design=game_design(setup.lq_game, setup.solution))

@@ -10,7 +10,6 @@ def add_plus_gravity(builder, plant, state, torque, gravity_name, total_name):
     """Output port of torque + g(q), g from `plant` at the `state` port's [q; v]."""
     gravity = builder.AddNamedSystem(gravity_name, InverseDynamics(
         plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
-    gravity.plant_model = plant     # InverseDynamics does not keep its plant alive
     builder.Connect(state, gravity.get_input_port_estimated_state())
     total = builder.AddNamedSystem(total_name, Adder(2, plant.num_velocities()))
     builder.Connect(torque, total.get_input_port(0))

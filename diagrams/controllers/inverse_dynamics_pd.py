@@ -10,16 +10,8 @@ from pydrake.systems.primitives import Demultiplexer
 
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.controllers.base import ControllerOutputs, pd_design
-from baxter_nash.diagrams.controllers.nash import Nash, check_number, validate_borrowed_game
-
-
-def check_gains(name, values, n, allow_zero=True):
-    """ConfigError unless `values` holds n finite non-negative (or positive) numbers."""
-    if values is None or len(values) != n:
-        got = "none" if values is None else f"{len(values)} values"
-        raise ConfigError(f"{name}: {got} given; give {n} per-joint gains")
-    for k, v in enumerate(values):
-        check_number(f"{name}[{k}]", v, 0.0, low_open=not allow_zero)
+from baxter_nash.diagrams.controllers.nash import Nash, validate_borrowed_game
+from baxter_nash.diagrams.config.validators import check_gains
 
 
 @dataclass
@@ -35,18 +27,19 @@ class InverseDynamicsPD:
     kd: typing.Optional[list[float]] = None
     matched: typing.Optional[Nash] = None
 
-    def validate(self, prefix="controller", n=7):
+    def validate(self, prefix, n_joints):
         if self.matched is not None:
             if self.kp is not None or self.kd is not None:
                 raise ConfigError(f"{prefix}.matched: give either matched or kp and kd, not "
                                   "both")
-            validate_borrowed_game(self.matched, f"{prefix}.matched", "InverseDynamicsPD")
+            validate_borrowed_game(self.matched, f"{prefix}.matched", "InverseDynamicsPD",
+                                   n_joints)
             return self
         if self.kp is None and self.kd is None:
             raise ConfigError(f"{prefix}: InverseDynamicsPD needs kp and kd (per joint), or "
                               "matched: {preset: paper} for a Nash game's equivalent gains")
-        check_gains(f"{prefix}.kp", self.kp, n, allow_zero=False)
-        check_gains(f"{prefix}.kd", self.kd, n)
+        check_gains(f"{prefix}.kp", self.kp, n_joints, allow_zero=False)
+        check_gains(f"{prefix}.kd", self.kd, n_joints)
         return self
 
     def gains(self, duration):
@@ -67,3 +60,10 @@ class InverseDynamicsPD:
         return ControllerOutputs(torque=idc.get_output_port_control(),
                                  includes_gravity=not inputs.gravity_by_hardware,
                                  design=pd_design(kp, kd))
+
+    def design(self, model, duration):
+        """e1'' = -(kp e1 + kd e1'): the computed-torque PD's design (model-free)."""
+        return pd_design(*self.gains(duration))
+
+    def label(self):
+        return f"InverseDynamicsPD ({'matched' if self.matched else 'given'})"

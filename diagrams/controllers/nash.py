@@ -11,37 +11,24 @@ from baxter_nash import analysis as an
 from baxter_nash.analysis import games, paper
 
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
-from baxter_nash.diagrams.controllers.feedback import add_game_controller
+from baxter_nash.diagrams.config.validators import check_number, fail
+from baxter_nash.diagrams.controllers.base import SolvedGames
+from baxter_nash.diagrams.controllers.feedback import GameController, add_game_controller
 
 ALPHA_MAX = 25.0        # rad/s; larger alpha gives gains the integrator cannot follow
 
 
-def _fail(name, value, fix):
-    raise ConfigError(f"{name}: {value!r} is invalid; {fix}")
-
-
-def check_number(name, value, low=None, high=None, low_open=True, integer=False):
-    """ConfigError unless value is a finite number in (low, high] (or [low, ...])."""
-    kind = (int, np.integer) if integer else (int, float)
-    if isinstance(value, bool) or not isinstance(value, kind) or not math.isfinite(value):
-        _fail(name, value, f"give a finite {'integer' if integer else 'number'}")
-    if low is not None and (value <= low if low_open else value < low):
-        _fail(name, value, f"it must be {'>' if low_open else '>='} {low:g}")
-    if high is not None and value > high:
-        _fail(name, value, f"it must be at most {high:g}")
-
-
-def validate_borrowed_game(game, prefix, who, infinite_only=False):
+def validate_borrowed_game(game, prefix, who, n_joints, infinite_only=False):
     """Validate a Nash game whose weights another controller borrows: ConfigError when it
     asks for the Nash law's latency compensation, which `who` does not have, or (with
     infinite_only) for a finite horizon `who` cannot design for."""
-    game.validate(prefix)
+    game.validate(prefix, n_joints)
     if game.latency_compensation:
-        _fail(f"{prefix}.latency_compensation", True,
+        fail(f"{prefix}.latency_compensation", True,
               f"{who} uses only the game's weights and has no latency compensation; "
               "write false (or use !Nash {latency_compensation: true})")
     if infinite_only and game.horizon != "infinite":
-        _fail(f"{prefix}.horizon", game.horizon, f"{who} is an infinite-horizon design")
+        fail(f"{prefix}.horizon", game.horizon, f"{who} is an infinite-horizon design")
 
 
 @dataclass
@@ -50,7 +37,7 @@ class GameWeights:
 
     Per-joint diagonals of Q = [[Q11, Q12], [Q12, Q22]] and L = [[L11, L12], [L12, L22]],
     and scalars r11, r12, r21, r22 for R_ij = r_ij I. The defaults are the paper's
-    (with L12 symmetrised, L22 = 0.5 L11; see diagrams.departures).
+    (with L12 symmetrised, L22 = 0.5 L11; see diagrams.run.departures).
     """
 
     q11: list[float] = field(default_factory=lambda: np.diag(paper.Q11).tolist())
@@ -98,11 +85,11 @@ def weights_message(msg, prefix="weights"):
     return msg
 
 
-_SOLVED = {}
+_SOLVED = SolvedGames()
 
 
 @dataclass
-class Nash:
+class Nash(GameController):
     """The paper's feedback Nash law: u_i = -K_i e, tau = M (qdd_des - sum u_i) + C q' + g.
 
     preset: "paper" (verbatim weights, indefinite Q) or "default" (PSD Q); weights:
@@ -124,28 +111,28 @@ class Nash:
     max_iterations: int = 100
     latency_compensation: bool = False
 
-    def validate(self, prefix="controller"):
+    def validate(self, prefix, n_joints):
         if self.preset not in games.PRESETS:
-            _fail(f"{prefix}.preset", self.preset, f"choose one of {', '.join(games.PRESETS)}")
+            fail(f"{prefix}.preset", self.preset, f"choose one of {', '.join(games.PRESETS)}")
         check_number(f"{prefix}.alpha", self.alpha, 0.0, ALPHA_MAX)
         check_number(f"{prefix}.n_players", self.n_players, 0, integer=True)
         if self.weights is not None and self.n_players != 2:
-            _fail(f"{prefix}.n_players", self.n_players, "custom weights are for two players")
+            fail(f"{prefix}.n_players", self.n_players, "custom weights are for two players")
         if self.weights is None and self.n_players not in (2, 3):
-            _fail(f"{prefix}.n_players", self.n_players, "the presets have 2 players, or 3 "
+            fail(f"{prefix}.n_players", self.n_players, "the presets have 2 players, or 3 "
                   "with preset 'default'")
         if self.weights is None and self.n_players == 3 and self.preset != "default":
-            _fail(f"{prefix}.n_players", self.n_players,
+            fail(f"{prefix}.n_players", self.n_players,
                   "3 players exist only for preset 'default'")
         if self.horizon not in ("infinite", "finite"):
-            _fail(f"{prefix}.horizon", self.horizon, "use 'infinite' or 'finite'")
+            fail(f"{prefix}.horizon", self.horizon, "use 'infinite' or 'finite'")
         check_number(f"{prefix}.tolerance", self.tolerance, 0.0, 1e-3)
         check_number(f"{prefix}.max_iterations", self.max_iterations, 0, 10000, integer=True)
         if self.weights is not None:
-            self.weights.validate(paper.N_JOINTS, f"{prefix}.weights")
+            self.weights.validate(n_joints, f"{prefix}.weights")
         return self
 
-    def game(self, prefix="controller"):
+    def lq_game(self, prefix="controller"):
         """The LQGame of these settings (weights in the config's names on error)."""
         if self.weights is None:
             return games.preset_game(self.preset, self.alpha, self.n_players)
@@ -157,24 +144,30 @@ class Nash:
             raise ConfigError(weights_message(str(exc), f"{prefix}.weights")) from None
 
     def solve(self, duration):
-        """(game, solution): constant gains, or the DRE's K_i(t) over [0, duration].
+        """(LQ game, solution): constant gains, or the DRE's K_i(t) over [0, duration].
 
-        Cached by the settings, so that rebuilding a loop does not solve again.
+        Cached by the settings (bounded), so that rebuilding a loop does not solve again.
         """
-        key = (repr(self), float(duration) if self.horizon == "finite" else None)
-        if key not in _SOLVED:
-            game = self.game()
-            if self.horizon == "finite":
-                sol = an.solve_nash_dre(game, duration)
-            else:
-                sol = an.solve_nash_care(game, tol=self.tolerance, max_iter=self.max_iterations)
-            _SOLVED[key] = (game, sol)
-        return _SOLVED[key]
+        finite = self.horizon == "finite"
+
+        def solve():
+            game = self.lq_game()
+            if finite:
+                return game, an.solve_nash_dre(game, duration)
+            return game, an.solve_nash_care(game, tol=self.tolerance,
+                                            max_iter=self.max_iterations)
+        return _SOLVED.get((repr(self), float(duration) if finite else None), solve)
 
     def add_to(self, builder, inputs):
         game, solution = self.solve(inputs.duration)
         return add_game_controller(builder, inputs, game, solution, self.alpha,
                                    self.latency_compensation)
+
+    def label(self):
+        """"Nash" for the paper's game, else the preset or "custom weights" beside it."""
+        if self.weights is not None:
+            return "Nash (custom weights)"
+        return "Nash" if self.preset == "paper" else f"Nash ({self.preset})"
 
     def equivalent_pd(self, duration=None):
         """Per-joint (kp, kd) of the summed gains: kp = K_a + K_b alpha, kd = K_b with

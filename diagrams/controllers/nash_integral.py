@@ -14,15 +14,18 @@ from baxter_nash.systems import ErrorIntegrator
 
 from baxter_nash.diagrams.controllers.gravity import add_plus_gravity
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
-from baxter_nash.diagrams.controllers.base import GameSetup, initial_error
-from baxter_nash.diagrams.controllers.feedback import add_computed_torque, add_players, add_tracking_error, game_outputs
-from baxter_nash.diagrams.controllers.nash import Nash, check_number, validate_borrowed_game
+from baxter_nash.diagrams.controllers.base import GameSetup, SolvedGames, initial_error
+from baxter_nash.diagrams.controllers.feedback import (add_computed_torque, add_players,
+                                                      add_tracking_error, GameController,
+                                                      game_outputs)
+from baxter_nash.diagrams.controllers.nash import Nash, validate_borrowed_game
+from baxter_nash.diagrams.config.validators import check_number
 
-_SOLVED = {}
+_SOLVED = SolvedGames()
 
 
 @dataclass
-class NashIntegral:
+class NashIntegral(GameController):
     """u_i = -K_i [z; e1; e2] with z = int e1 (anti-windup at the effort limits).
 
     game: the Nash settings (weights, players, alpha) extended with the integral;
@@ -40,8 +43,9 @@ class NashIntegral:
     anti_windup: bool = True
     cancel_damping: bool = True
 
-    def validate(self, prefix="controller"):
-        validate_borrowed_game(self.game, f"{prefix}.game", "NashIntegral", infinite_only=True)
+    def validate(self, prefix, n_joints):
+        validate_borrowed_game(self.game, f"{prefix}.game", "NashIntegral", n_joints,
+                               infinite_only=True)
         players = self.game.n_players
         if self.integral_weights and len(self.integral_weights) != players:
             raise ConfigError(f"{prefix}.integral_weights: {self.integral_weights!r} is invalid; "
@@ -61,14 +65,17 @@ class NashIntegral:
                 integral_design.R_SCALE if self.r_scale is None else self.r_scale)
 
     def solve(self, duration=None):
-        key = (repr(self.game), repr(self.weights()))
-        if key not in _SOLVED:
+        """(LQ game, solution) of the integral-augmented game (cached, bounded)."""
+        def solve():
             weights, scale = self.weights()
-            base = self.game.game(prefix="controller.game")
+            base = self.game.lq_game(prefix="controller.game")
             game = games.integral_game(base, weights, self.game.alpha, r_scale=scale)
-            _SOLVED[key] = (game, an.solve_nash_care(game, tol=self.game.tolerance,
-                                                     max_iter=self.game.max_iterations))
-        return _SOLVED[key]
+            return game, an.solve_nash_care(game, tol=self.game.tolerance,
+                                            max_iter=self.game.max_iterations)
+        return _SOLVED.get((repr(self.game), repr(self.weights())), solve)
+
+    def label(self):
+        return "NashIntegral"
 
     def add_to(self, builder, inputs):
         game, solution = self.solve()

@@ -13,12 +13,13 @@ from baxter_nash import models
 from baxter_nash.diagrams.controllers.gravity import add_plus_gravity
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.controllers.base import ControllerOutputs, pd_design
-from baxter_nash.diagrams.controllers.inverse_dynamics_pd import check_gains
+from baxter_nash.diagrams.config.validators import check_gains
 from baxter_nash.diagrams.controllers.nash import Nash, validate_borrowed_game
 
-# Rethink's baxter_examples cfg/JointSpringsExample.cfg (../shared/reference).
+# Rethink's baxter_examples cfg/JointSpringsExample.cfg (../shared/reference), per joint
+# S0 ... W2 of Baxter's arm.
 RETHINK_STIFFNESS = (10.0, 15.0, 5.0, 5.0, 3.0, 2.0, 1.5)     # N m / rad
-RETHINK_DAMPING = (0.1,) * 7                                  # N m s / rad
+RETHINK_DAMPING = (0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1)        # N m s / rad
 GAINS = ("rethink", "matched", "given")
 
 
@@ -37,7 +38,8 @@ class PDGravity:
     kd: typing.Optional[list[float]] = None
     matched: Nash = field(default_factory=Nash)
 
-    def validate(self, prefix="controller", n=7):
+    def validate(self, prefix, n_joints):
+        n = n_joints
         if self.gains not in GAINS:
             raise ConfigError(f"{prefix}.gains: {self.gains!r} is invalid; choose one of "
                               f"{', '.join(GAINS)}")
@@ -48,7 +50,10 @@ class PDGravity:
             raise ConfigError(f"{prefix}.kp: gains {self.gains!r} sets them; write gains: given "
                               "to give kp and kd")
         if self.gains == "matched":
-            validate_borrowed_game(self.matched, f"{prefix}.matched", "PDGravity")
+            validate_borrowed_game(self.matched, f"{prefix}.matched", "PDGravity", n_joints)
+        if self.gains == "rethink" and n != len(RETHINK_STIFFNESS):
+            raise ConfigError(f"{prefix}.gains: 'rethink' is invalid for an arm of {n} joints; "
+                              "Rethink's gains are Baxter's seven; use matched or given")
         return self
 
     def joint_gains(self, model, duration=24.0):
@@ -73,12 +78,22 @@ class PDGravity:
         if not inputs.gravity_by_hardware:
             torque = add_plus_gravity(builder, inputs.model, inputs.state, torque,
                                       "gravity_compensation", "springs_and_gravity")
-        damping = models.arm_limits(inputs.model_with_gravity,
-                                    inputs.model_with_gravity.GetModelInstanceByName(
-                                        "baxter_left_arm"))["damping"]
         return ControllerOutputs(torque=torque, includes_gravity=not inputs.gravity_by_hardware,
-                                 design=pd_design(kp, kd, _mass_matrix(inputs.model_with_gravity),
-                                                  damping))
+                                 design=self.design(inputs.model_with_gravity, inputs.duration))
+
+    def design(self, model, duration):
+        """e1'' = -M^-1 (kp e1 + (kd + D) e1'), M at the home posture, D the joints' own
+        damping, on the controller's model plant (with gravity)."""
+        kp, kd = self.joint_gains(model, duration)
+        damping = models.arm_limits(model, _arm_instance(model))["damping"]
+        return pd_design(kp, kd, _mass_matrix(model), damping)
+
+    def label(self):
+        return f"PDGravity ({self.gains})"
+
+
+def _arm_instance(model):
+    return model.GetModelInstanceByName(models.ARM.instance_name)
 
 
 def _mass_matrix(model):

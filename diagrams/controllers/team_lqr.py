@@ -4,14 +4,15 @@ from dataclasses import dataclass, field
 
 from baxter_nash.analysis import team
 
-from baxter_nash.diagrams.controllers.feedback import add_game_controller
+from baxter_nash.diagrams.controllers.base import SolvedGames
+from baxter_nash.diagrams.controllers.feedback import GameController, add_game_controller
 from baxter_nash.diagrams.controllers.nash import Nash, validate_borrowed_game
 
-_SOLVED = {}
+_SOLVED = SolvedGames()
 
 
 @dataclass
-class TeamLQR:
+class TeamLQR(GameController):
     """Drake's LinearQuadraticRegulator on the paper's error system, minimising
     J_1 + ... + J_N of `game` with all inputs at once (analysis.team); the gains split
     per player, the loop built as the Nash one is. game: the Nash settings whose
@@ -19,16 +20,20 @@ class TeamLQR:
 
     game: Nash = field(default_factory=Nash)
 
-    def validate(self, prefix="controller"):
-        validate_borrowed_game(self.game, f"{prefix}.game", "the team LQR", infinite_only=True)
+    def validate(self, prefix, n_joints):
+        validate_borrowed_game(self.game, f"{prefix}.game", "the team LQR", n_joints,
+                               infinite_only=True)
         return self
 
     def solve(self, duration=None):
-        key = repr(self.game)
-        if key not in _SOLVED:
-            game = self.game.game(prefix="controller.game")
-            _SOLVED[key] = (game, team.solve_team(game))
-        return _SOLVED[key]
+        """(LQ game, the team's solution), cached (bounded)."""
+        def solve():
+            game = self.game.lq_game(prefix="controller.game")
+            return game, team.solve_team(game)
+        return _SOLVED.get(repr(self.game), solve)
+
+    def label(self):
+        return "TeamLQR"
 
     def add_to(self, builder, inputs):
         game, solution = self.solve()

@@ -1,9 +1,11 @@
 """The hardware slot's configuration: what stands between the controller and the arm.
 
-Absent (`hardware:` not in the scenario) the controller's torque reaches the ideal arm
-unchanged. Present, each effect is a field, off by default except Baxter's own gravity
-compensation, which the real robot applies whenever it is enabled; computed from the
-true arm it adds nothing but moves g out of the controller's law. The figures of
+Each effect is a field, every one off by default: `Hardware()` is the ideal arm, which
+builds nothing (the controller's torque reaches the arm unchanged and the controller reads
+the true state). Any effect on, `add_to` adds the twin (hardware.twin.Twin, one Drake
+Diagram). Baxter's own gravity compensation is one of the effects (`gravity_compensation:
+robot`, which the real robot applies whenever it is enabled; computed from the true arm
+it adds nothing but moves g out of the controller's law). The figures of
 scenarios/baxter_twin.yaml, with their sources and assumptions, are in the README.
 
 Timing: a controller sampled at `control_rate_hz` sees the latest published sensor
@@ -16,32 +18,13 @@ joints `command_latency_s` after the tick (`latency_samples` gives the loop's to
 import math
 from dataclasses import dataclass, field
 
-from baxter_nash.diagrams.config.yaml_schema import ConfigError
+from baxter_nash.diagrams.config.validators import (check_bool, check_choice, check_range,
+                                                    check_whole_periods, fail)
+from baxter_nash.diagrams.hardware.twin import HardwarePorts, add_twin
 
 GRAVITY_COMPENSATION = ("robot", "suppressed")
 GRAVITY_MODELS = ("calibrated", "nominal")
 RATE_MAX_HZ = 1.0e5
-
-
-def _fail(name, value, fix):
-    raise ConfigError(f"{name}: {value!r} is invalid; {fix}")
-
-
-def _number(name, value, low=0.0, high=math.inf, integer=False):
-    kind = int if integer else (int, float)
-    if isinstance(value, bool) or not isinstance(value, kind) or not math.isfinite(value):
-        _fail(name, value, f"give a finite {'integer' if integer else 'number'}")
-    if not (low <= value <= high):
-        _fail(name, value, f"it must lie in [{low:g}, {high:g}]")
-
-
-def _multiple(name, value, period, rate_field):
-    steps = value / period
-    if abs(steps - round(steps)) > 1e-6:
-        _fail(name, value, f"it must be a whole number of {rate_field} periods "
-                           f"({period:g} s), e.g. {max(1, math.ceil(steps)) * period:g} (a "
-                           "command that misses a tick waits for the next)")
-    return int(round(steps))
 
 
 @dataclass
@@ -53,8 +36,9 @@ class Hardware:
         (ZeroOrderHold); 0: continuous-time controller. Rethink's torque example: 1000.
       command_latency_s: from a control tick to the torque at the joints
         (DiscreteTimeDelay), a whole number of control periods.
-      gravity_compensation: "robot" (Baxter's default: the robot adds g(q) to every
-        command, so controllers leave g out of their law) or "suppressed".
+      gravity_compensation: "robot" (the real Baxter's default: the robot adds g(q) to
+        every command, so controllers leave g out of their law) or "suppressed" (nothing
+        added: the controller's law includes g; the ideal arm's).
       gravity_model: the robot's own model for it, "calibrated" (the true arm; the
         robot is calibrated on itself) or "nominal" (the URDF's figures).
       gravity_model_error: relative error of that model's g (its masses times 1 + this).
@@ -81,7 +65,7 @@ class Hardware:
 
     control_rate_hz: float = 0.0
     command_latency_s: float = 0.0
-    gravity_compensation: str = "robot"
+    gravity_compensation: str = "suppressed"
     gravity_model: str = "calibrated"
     gravity_model_error: float = 0.0
     saturation: bool = False
@@ -96,29 +80,25 @@ class Hardware:
     position_noise_rad: float = 0.0
     velocity_filter_hz: float = 0.0
 
-    def validate(self, prefix="hardware", n_joints=7):
+    def validate(self, n_joints, prefix="hardware"):
         p = prefix
-        _number(f"{p}.control_rate_hz", self.control_rate_hz, 0.0, RATE_MAX_HZ)
-        _number(f"{p}.command_latency_s", self.command_latency_s, 0.0, 1.0)
+        check_range(f"{p}.control_rate_hz", self.control_rate_hz, 0.0, RATE_MAX_HZ)
+        check_range(f"{p}.command_latency_s", self.command_latency_s, 0.0, 1.0)
         if self.command_latency_s and not self.control_rate_hz:
-            _fail(f"{p}.command_latency_s", self.command_latency_s,
+            fail(f"{p}.command_latency_s", self.command_latency_s,
                   f"a latency needs a sampled controller; set {p}.control_rate_hz")
         if self.control_rate_hz:
-            _multiple(f"{p}.command_latency_s", self.command_latency_s, self.control_period,
+            check_whole_periods(f"{p}.command_latency_s", self.command_latency_s, self.control_period,
                       f"{p}.control_rate_hz")
-        if self.gravity_compensation not in GRAVITY_COMPENSATION:
-            _fail(f"{p}.gravity_compensation", self.gravity_compensation,
-                  f"choose one of {', '.join(GRAVITY_COMPENSATION)}")
-        if self.gravity_model not in GRAVITY_MODELS:
-            _fail(f"{p}.gravity_model", self.gravity_model,
-                  f"choose one of {', '.join(GRAVITY_MODELS)}")
-        _number(f"{p}.gravity_model_error", self.gravity_model_error, -0.5, 0.5)
-        if not isinstance(self.saturation, bool):
-            _fail(f"{p}.saturation", self.saturation, "write true or false")
-        _number(f"{p}.torque_bandwidth_hz", self.torque_bandwidth_hz, 0.0, RATE_MAX_HZ)
+        check_choice(f"{p}.gravity_compensation", self.gravity_compensation,
+                     GRAVITY_COMPENSATION)
+        check_choice(f"{p}.gravity_model", self.gravity_model, GRAVITY_MODELS)
+        check_range(f"{p}.gravity_model_error", self.gravity_model_error, -0.5, 0.5)
+        check_bool(f"{p}.saturation", self.saturation)
+        check_range(f"{p}.torque_bandwidth_hz", self.torque_bandwidth_hz, 0.0, RATE_MAX_HZ)
         for name in ("coulomb_friction_nm", "viscous_friction_nms", "backlash_rad"):
             self._per_joint(f"{p}.{name}", getattr(self, name), n_joints)
-        _number(f"{p}.friction_smoothing_rad_s", self.friction_smoothing_rad_s, 1e-6, 10.0)
+        check_range(f"{p}.friction_smoothing_rad_s", self.friction_smoothing_rad_s, 1e-6, 10.0)
         self._validate_sensing(p)
         return self
 
@@ -126,30 +106,49 @@ class Hardware:
         if not values:
             return
         if len(values) != n:
-            _fail(name, values, f"give {n} per-joint values, or [] for none")
+            fail(name, values, f"give {n} per-joint values, or [] for none")
         for k, v in enumerate(values):
-            _number(f"{name}[{k}]", v, 0.0, 1e3)
+            check_range(f"{name}[{k}]", v, 0.0, 1e3)
 
     def _validate_sensing(self, p):
-        _number(f"{p}.sensor_rate_hz", self.sensor_rate_hz, 0.0, RATE_MAX_HZ)
-        _number(f"{p}.sensor_latency_s", self.sensor_latency_s, 0.0, 1.0)
-        _number(f"{p}.encoder_ticks", self.encoder_ticks, 0, 2**31 - 1, integer=True)
-        _number(f"{p}.position_noise_rad", self.position_noise_rad, 0.0, 1.0)
-        _number(f"{p}.velocity_filter_hz", self.velocity_filter_hz, 0.0, RATE_MAX_HZ)
+        check_range(f"{p}.sensor_rate_hz", self.sensor_rate_hz, 0.0, RATE_MAX_HZ)
+        check_range(f"{p}.sensor_latency_s", self.sensor_latency_s, 0.0, 1.0)
+        check_range(f"{p}.encoder_ticks", self.encoder_ticks, 0, 2**31 - 1, integer=True)
+        check_range(f"{p}.position_noise_rad", self.position_noise_rad, 0.0, 1.0)
+        check_range(f"{p}.velocity_filter_hz", self.velocity_filter_hz, 0.0, RATE_MAX_HZ)
         needs = [name for name, on in (("sensor_latency_s", self.sensor_latency_s),
                                        ("encoder_ticks", self.encoder_ticks),
                                        ("position_noise_rad", self.position_noise_rad),
                                        ("velocity_filter_hz", self.velocity_filter_hz),
                                        ("backlash_rad", any(self.backlash_rad))) if on]
         if needs and not self.sensor_rate_hz:
-            _fail(f"{p}.{needs[0]}", getattr(self, needs[0]),
+            fail(f"{p}.{needs[0]}", getattr(self, needs[0]),
                   f"sensing effects need sampled sensors; set {p}.sensor_rate_hz")
         if self.sensor_rate_hz:
-            _multiple(f"{p}.sensor_latency_s", self.sensor_latency_s, self.sensor_period,
+            check_whole_periods(f"{p}.sensor_latency_s", self.sensor_latency_s, self.sensor_period,
                       f"{p}.sensor_rate_hz")
             if self.velocity_filter_hz and self.velocity_filter_hz >= 0.5 * self.sensor_rate_hz:
-                _fail(f"{p}.velocity_filter_hz", self.velocity_filter_hz,
+                fail(f"{p}.velocity_filter_hz", self.velocity_filter_hz,
                       f"it must be below half the sensor rate ({0.5 * self.sensor_rate_hz:g} Hz)")
+
+    @property
+    def is_ideal(self):
+        """Every effect off: the ideal arm (nothing is built)."""
+        return not (self.control_rate_hz or self.gravity_by_robot or self.saturation
+                    or self.torque_bandwidth_hz or any(self.coulomb_friction_nm)
+                    or any(self.viscous_friction_nms) or self.sensing)
+
+    @property
+    def name(self):
+        """What this hardware is, for summaries and figure titles."""
+        return "the ideal arm" if self.is_ideal else "the twin"
+
+    def add_to(self, builder, inputs):
+        """The hardware between the controller's command and the arm: nothing on the ideal
+        arm, else the Twin diagram wired to the world's plant (hardware.twin)."""
+        if self.is_ideal:
+            return HardwarePorts.ideal(inputs)
+        return add_twin(builder, self, inputs)
 
     @property
     def gravity_by_robot(self):

@@ -1,4 +1,10 @@
-"""The hardware slot's systems: Drake primitives between the controller and the arm.
+"""The twin: the hardware slot's effects as one Drake Diagram between the controller and
+the arm, with named ports, as Drake's simulated iiwa driver is.
+
+    Twin ports:  command (n), arm_state ([q; v] of the arm, 2n)
+                 -> actuation (n), measured_state ([q_meas; v_est], 2n),
+                    generalized_force (joint friction on the plant's velocities, when on),
+                    and for the logs command_held, command_demanded, friction_torque.
 
     command ─► [hold / latency] ─► [+ g(q), robot's model] ─► [Saturation] ─► [SEA lag] ─► arm
     arm ─► [friction] ─► applied generalized force
@@ -28,11 +34,14 @@ from pydrake.systems.primitives import (Adder, Demultiplexer, DiscreteDerivative
                                         ZeroOrderHold)
 from pydrake.systems.sensors import RotaryEncoders
 
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import PassThrough, SharedPointerSystem
+
 from baxter_nash.systems import Backlash, JointFriction
 
+from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, ArmDeviation, arm_plant
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.controllers.gravity import add_plus_gravity
-from baxter_nash.diagrams.scenario import ArmModel
-from baxter_nash.diagrams.world.welded import TRUE_ARM_STREAM, arm_plant
 
 
 @dataclass
@@ -84,10 +93,10 @@ def add_command_hold(builder, hardware, command, plant_step):
     return hold.get_output_port()
 
 
-def robot_gravity_model(hardware, true_arm: ArmModel):
+def robot_gravity_model(hardware, true_arm: ArmDeviation):
     """The model the robot computes its gravity compensation from."""
-    base = true_arm if hardware.gravity_model == "calibrated" else ArmModel()
-    return ArmModel(mass_scale=base.mass_scale * (1.0 + hardware.gravity_model_error),
+    base = true_arm if hardware.gravity_model == "calibrated" else ArmDeviation()
+    return ArmDeviation(mass_scale=base.mass_scale * (1.0 + hardware.gravity_model_error),
                     payload_kg=base.payload_kg * (1.0 + hardware.gravity_model_error),
                     link_perturbation=base.link_perturbation, damping_scale=base.damping_scale)
 
@@ -100,6 +109,7 @@ def add_robot_gravity_compensation(builder, hardware, command, state, true_arm, 
     model = robot_gravity_model(hardware, true_arm)
     stream = TRUE_ARM_STREAM if hardware.gravity_model == "calibrated" else 0
     plant, _ = arm_plant(model, seed, stream, gripper_opening=gripper_opening)
+    SharedPointerSystem.AddToBuilder(builder, plant)     # InverseDynamics keeps a reference
     return add_plus_gravity(builder, plant, state, command, "robot_gravity_compensation",
                             "robot_command")
 
@@ -120,8 +130,6 @@ def torque_lag(bandwidth_hz, n, plant_step):
 def add_command_path(builder, hardware, command, state, true_arm, effort_limits, seed,
                      plant_step, gripper_opening=None):
     """The hardware's way from the controller's command to the arm's actuation."""
-    if hardware is None:
-        return CommandPath(command, command, command)
     held = add_command_hold(builder, hardware, command, plant_step)
     demanded = held
     if hardware.gravity_by_robot:
@@ -159,7 +167,6 @@ def check_friction_step(coulomb, viscous, smoothing, plant, arm, plant_step, nam
     rate = (np.asarray(coulomb) / smoothing + np.asarray(viscous)) / inertia * plant_step
     if np.any(rate >= 2.0):
         k = int(np.argmax(rate))
-        from baxter_nash.diagrams.config.yaml_schema import ConfigError
         raise ConfigError(
             f"hardware.friction_smoothing_rad_s: {smoothing!r} is too small for the plant "
             f"step {plant_step:g} s: joint {names[k]}'s friction slope over its inertia is "
@@ -168,10 +175,10 @@ def check_friction_step(coulomb, viscous, smoothing, plant, arm, plant_step, nam
 
 
 def add_friction(builder, hardware, state, plant, arm, plant_step, names, q0):
-    """Joint friction on the plant's applied generalized force input (none: no system)."""
-    if hardware is None or not (any(hardware.coulomb_friction_nm)
-                                or any(hardware.viscous_friction_nms)):
-        return None
+    """Joint friction as a generalized force on the plant's velocities, and the friction
+    torque on the arm's joints (None, None: no friction)."""
+    if not (any(hardware.coulomb_friction_nm) or any(hardware.viscous_friction_nms)):
+        return None, None
     n = plant.num_velocities(arm)
     coulomb = hardware.coulomb_friction_nm or [0.0] * n
     viscous = hardware.viscous_friction_nms or [0.0] * n
@@ -187,8 +194,7 @@ def add_friction(builder, hardware, state, plant, arm, plant_step, names, q0):
         scatter = builder.AddNamedSystem("friction_on_the_arm", MatrixGain(place))
         builder.Connect(force, scatter.get_input_port())
         force = scatter.get_output_port()
-    builder.Connect(force, plant.get_applied_generalized_force_input_port())
-    return friction.generalized_force
+    return force, friction.generalized_force
 
 
 def _sensed_positions(builder, hardware, state, n, q0):
@@ -228,37 +234,28 @@ def velocity_filter(cutoff_hz, n, period):
     return LinearSystem(a * I, (1.0 - a) * I, a * I, (1.0 - a) * I, period)
 
 
-@dataclass
-class Sensing:
-    """measured: the state [q_meas; v_est] the controller sees; initialize(root
-    context, x0) sets the sensors' memories as if the arm had rested at x0 before."""
-
-    measured: OutputPort
-    initialize: typing.Callable
-
-
-def _rest_at(systems):
-    sample, derivative, delay = systems
-
-    def initialize(root, x0):
-        n = x0.size // 2
-        sample.SetVectorState(sample.GetMyMutableContextFromRoot(root), x0[:n])
-        ctx = derivative.GetMyMutableContextFromRoot(root)
-        ctx.SetDiscreteState(0, x0[:n])
-        ctx.SetDiscreteState(1, x0[:n])
-        if delay is not None:
-            ctx = delay.GetMyMutableContextFromRoot(root)
-            size = ctx.get_discrete_state(0).size()
-            rest = np.concatenate([x0[:n], np.zeros(n)])
-            ctx.SetDiscreteState(0, np.tile(rest, size // rest.size))
-    # A ZeroOrderHold's state is its held value; a DiscreteTimeDelay's its queue.
-    return initialize
+def set_sensors_at_rest(sensors, context, x0):
+    """The sensors' memories as if the arm had rested at x0 before: the sample holds q0,
+    the derivative's history is q0 twice, the latency queue holds [q0; 0] (a
+    ZeroOrderHold's state is its held value; a DiscreteTimeDelay's its queue)."""
+    sample, derivative, delay = sensors
+    n = x0.size // 2
+    sample.SetVectorState(sample.GetMyMutableContextFromRoot(context), x0[:n])
+    ctx = derivative.GetMyMutableContextFromRoot(context)
+    ctx.SetDiscreteState(0, x0[:n])
+    ctx.SetDiscreteState(1, x0[:n])
+    if delay is not None:
+        ctx = delay.GetMyMutableContextFromRoot(context)
+        size = ctx.get_discrete_state(0).size()
+        rest = np.concatenate([x0[:n], np.zeros(n)])
+        ctx.SetDiscreteState(0, np.tile(rest, size // rest.size))
 
 
 def add_sensing(builder, hardware, state, n, q0):
-    """The sensors between the arm and the controller (none: the true state)."""
-    if hardware is None or not hardware.sensing:
-        return Sensing(state, lambda root, x0: None)
+    """The sensors between the arm and the controller: (the measured state port, the
+    sensors' memories (sample, derivative, latency) to set at rest), or (state, None)."""
+    if not hardware.sensing:
+        return state, None
     h = hardware.sensor_period
     q = _sensed_positions(builder, hardware, state, n, q0)
     sample = builder.AddNamedSystem("joint_state_sample", ZeroOrderHold(h, n))
@@ -281,4 +278,119 @@ def add_sensing(builder, hardware, state, n, q0):
         builder.AddNamedSystem("sensor_latency", delay)
         builder.Connect(out, delay.get_input_port())
         out = delay.get_output_port()
-    return Sensing(out, _rest_at((sample, derivative, delay)))
+    return out, (sample, derivative, delay)
+
+
+@dataclass
+class TwinInputs:
+    """What the twin needs of the loop: the arm it sits on (the world's plant and arm
+    instance, the true arm's deviation), its limits and rest state, and the seed."""
+
+    plant: typing.Any                # the world's MultibodyPlant
+    arm: typing.Any                  # the arm's ModelInstanceIndex
+    true_arm: ArmDeviation
+    effort_limits: np.ndarray
+    x0: np.ndarray                   # the arm's initial state [q0; v0]
+    seed: int
+    plant_step: float                # 0: a continuous plant
+    joint_names: tuple
+    gripper_opening: typing.Optional[float] = None
+
+
+class Twin(Diagram):
+    """The hardware slot's effects between the controller and the arm, one Drake Diagram
+    (see the module docstring for its ports). `set_rest_state(context, x0)` sets the
+    sensors' memories as if the arm had rested at x0; `logged` maps the log names of the
+    stages that exist to their output ports."""
+
+    def __init__(self, hardware, inputs: TwinInputs):
+        Diagram.__init__(self)
+        n = inputs.effort_limits.size
+        builder = DiagramBuilder()
+        command = builder.AddNamedSystem("command", PassThrough(n))
+        state = builder.AddNamedSystem("arm_state", PassThrough(2 * n))
+        builder.ExportInput(command.get_input_port(), "command")
+        builder.ExportInput(state.get_input_port(), "arm_state")
+        q = state.get_output_port()
+        path = add_command_path(builder, hardware, command.get_output_port(), q,
+                                inputs.true_arm, inputs.effort_limits, inputs.seed,
+                                inputs.plant_step, inputs.gripper_opening)
+        force, friction = add_friction(builder, hardware, q, inputs.plant, inputs.arm,
+                                       inputs.plant_step, inputs.joint_names, inputs.x0[:n])
+        measured, self._sensors = add_sensing(builder, hardware, q, n, inputs.x0[:n])
+        self.logged = _export(builder, path, command.get_output_port(), q, measured, friction)
+        self.has_friction = force is not None
+        if force is not None:
+            builder.ExportOutput(force, "generalized_force")
+        builder.BuildInto(self)
+        self.set_name("twin")
+
+    def set_rest_state(self, context, x0):
+        """The sensors at rest at x0 (context: the root context holding this twin's)."""
+        if self._sensors is not None:
+            set_sensors_at_rest(self._sensors, context, x0)
+
+
+def _export(builder, path, command, state, measured, friction):
+    """Export the actuation, the measured state and each intermediate stage that exists;
+    returns {log name: output port name} of the stages."""
+    builder.ExportOutput(path.applied, "actuation")
+    builder.ExportOutput(measured, "measured_state")
+    stages = (("measured_state", "measured_state", measured, state),
+              ("tau_held", "command_held", path.held, command),
+              ("tau_demanded", "command_demanded", path.demanded, path.held),
+              ("tau_applied", "actuation", path.applied, path.demanded))
+    logged = {}
+    for log, name, port, same in stages:
+        if port is not same:
+            if name not in ("actuation", "measured_state"):
+                builder.ExportOutput(port, name)
+            logged[log] = name
+    if friction is not None:
+        builder.ExportOutput(friction, "friction_torque")
+        logged["tau_friction"] = "friction_torque"
+    return logged
+
+
+@dataclass
+class HardwareInputs:
+    """The loop's side of the hardware slot: the arm's state port and the twin's needs."""
+
+    state: OutputPort
+    twin: TwinInputs
+
+
+@dataclass
+class HardwarePorts:
+    """What the hardware slot hands the loop: the input the controller's command goes to
+    (None: straight to the arm), the actuation for the arm (None: the command itself), the
+    state the controller measures, the ports to log, and the twin (None on the ideal arm)."""
+
+    command: typing.Any
+    actuation: typing.Optional[OutputPort]
+    measured: OutputPort
+    logs: dict
+    twin: typing.Optional[Twin] = None
+
+    @staticmethod
+    def ideal(inputs):
+        """The ideal arm: nothing in between."""
+        return HardwarePorts(command=None, actuation=None, measured=inputs.state, logs={})
+
+    def set_rest_state(self, context, x0):
+        if self.twin is not None:
+            self.twin.set_rest_state(context, x0)
+
+
+def add_twin(builder, hardware, inputs: HardwareInputs):
+    """The Twin of `hardware`, its arm_state fed and its friction on the plant; the loop
+    connects the controller's command to HardwarePorts.command."""
+    twin = builder.AddSystem(Twin(hardware, inputs.twin))
+    builder.Connect(inputs.state, twin.GetInputPort("arm_state"))
+    if twin.has_friction:
+        builder.Connect(twin.GetOutputPort("generalized_force"),
+                        inputs.twin.plant.get_applied_generalized_force_input_port())
+    logs = {log: twin.GetOutputPort(name) for log, name in twin.logged.items()}
+    return HardwarePorts(command=twin.GetInputPort("command"),
+                         actuation=twin.GetOutputPort("actuation"),
+                         measured=twin.GetOutputPort("measured_state"), logs=logs, twin=twin)

@@ -1,13 +1,14 @@
-"""The one closed-loop builder, with a controller slot and a hardware slot.
+"""The one closed-loop builder, with its controller, hardware and world slots.
 
-    desired trajectory ──► [controller slot] ──► [hardware slot] ──► plant ──┐
-            ▲                    ▲                                          │
-            │                    └───────── measured state ◄────────────────┘
+    desired trajectory ──► [controller] ──► [hardware] ──► [world: plant, task] ──┐
+            ▲                   ▲            (ideal: nothing)                      │
+            │                   └─── measured state ◄── sensors ◄─────────────────┘
             └── plan (IK, cached)
 
 The diagram keeps named subsystems and exports `state` (the arm's [q; v]), `desired`
 ([q_des; v_des; vdot_des]), `torque` (the controller's command) and `applied_torque`
-(what reaches the arm).
+(what reaches the arm). The controllers' model plants are owned by the diagram (Drake's
+SharedPointerSystem).
 """
 
 from __future__ import annotations
@@ -22,19 +23,19 @@ from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import Demultiplexer, LogVectorOutput
+from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, SharedPointerSystem
 
 from baxter_nash import models
 from baxter_nash.systems import DesiredTrajectory, SmoothJointTrajectory
 
-from baxter_nash.diagrams.controllers import ControllerInputs, ControllerOutputs
-from baxter_nash.diagrams.loop.replay import Visualization, add_visualization
-from baxter_nash.diagrams.scenario import Scenario
-from baxter_nash.diagrams.loop.task import Plan, plan_pick_and_place
-from baxter_nash.diagrams.hardware.twin import Sensing, add_command_path, add_friction, add_sensing
-from baxter_nash.diagrams.world import contact
-from baxter_nash.diagrams.world.welded import World, add_welded_world, arm_plant
+from baxter_nash.diagrams.arm import arm_plant
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
+from baxter_nash.diagrams.controllers import ControllerInputs, ControllerOutputs
+from baxter_nash.diagrams.hardware.twin import HardwareInputs, HardwarePorts, TwinInputs
+from baxter_nash.diagrams.loop.replay import Visualization, add_visualization
+from baxter_nash.diagrams.loop.task import Plan, plan_pick_and_place
+from baxter_nash.diagrams.scenario import Scenario
+from baxter_nash.diagrams.world import WorldParts
 
 
 @dataclass
@@ -54,14 +55,23 @@ class ClosedLoop:
     scenario: Scenario
     x0: np.ndarray
     limits: dict                     # the simulated arm's, models.arm_limits
-    sensing: Sensing
-    world: World
+    hardware: HardwarePorts
+    world: WorldParts
     visualization: typing.Optional[Visualization] = None   # when recording a replay
 
     @property
     def n(self):
         """The arm's number of joints."""
         return self.plant.num_velocities(self.arm)
+
+    def set_initial_state(self, context, x0=None):
+        """The arm at x0 (default: the scenario's initial state), the world's own initial
+        state (the contact world's fingers open) and the hardware's sensors at rest."""
+        x0 = self.x0 if x0 is None else x0
+        plant_context = self.plant.GetMyMutableContextFromRoot(context)
+        self.plant.SetPositionsAndVelocities(plant_context, self.arm, x0)
+        self.scenario.world.set_initial_state(self.world, plant_context)
+        self.hardware.set_rest_state(context, x0)
 
 
 def check_trajectory(trajectory, lower, upper, dt=0.01):
@@ -111,39 +121,41 @@ class _Models:
     make: typing.Callable             # (gravity=True, damping=True) -> MultibodyPlant
 
 
-def _controller_models(scenario):
-    opening = contact.carry_opening() if scenario.world == "contact" else None
-    hw = scenario.hardware
+def controller_model_plant(scenario, gravity=True, damping=True):
+    """A standalone plant of the scenario's controller model (with the world's gripper
+    carried as one body): what a controller's `design(model, ...)` is asked with."""
+    config = scenario.controller_model if damping else dataclasses.replace(
+        scenario.controller_model, damping_scale=0.0)
+    return arm_plant(config, scenario.seed, gravity=gravity,
+                     gripper_opening=scenario.world.gripper_opening)[0]
 
+
+def _controller_models(builder, scenario):
     def make(gravity=True, damping=True):
-        config = scenario.controller_model if damping else dataclasses.replace(
-            scenario.controller_model, damping_scale=0.0)
-        return arm_plant(config, scenario.seed, gravity=gravity, gripper_opening=opening)[0]
+        plant = controller_model_plant(scenario, gravity, damping)
+        SharedPointerSystem.AddToBuilder(builder, plant)     # the diagram owns it
+        return plant
     with_gravity = make()
-    return _Models(make(gravity=False) if hw and hw.gravity_by_robot else with_gravity,
+    return _Models(make(gravity=False) if scenario.hardware.gravity_by_robot else with_gravity,
                    with_gravity, make)
 
 
-def _controller_inputs(scenario, desired, state, trajectory, models_, limits, x0):
+def _controller_inputs(scenario, desired, state, trajectory, arm_models, limits, x0):
     hw = scenario.hardware
-    age, command = hw.latency_samples() if hw else (0.0, 0.0)
+    age, command = hw.latency_samples()
     return ControllerInputs(
         state=state, desired=desired.stacked, q_desired=desired.q, v_desired=desired.v,
-        vdot_desired=desired.vdot, trajectory=trajectory, model=models_.model,
-        model_with_gravity=models_.with_gravity, make_model=models_.make,
-        effort_limits=limits["effort"], gravity_by_hardware=bool(hw and hw.gravity_by_robot),
-        control_period=hw.control_period if hw else 0.0, measurement_age=age,
-        command_latency=command, initial_state=x0, duration=scenario.duration)
+        vdot_desired=desired.vdot, trajectory=trajectory, model=arm_models.model,
+        model_with_gravity=arm_models.with_gravity, make_model=arm_models.make,
+        effort_limits=limits["effort"], gravity_by_hardware=hw.gravity_by_robot,
+        control_period=hw.control_period, measurement_age=age, command_latency=command,
+        initial_state=x0, duration=scenario.duration)
 
 
 def plan_inputs(scenario):
     """The arguments of plan_pick_and_place for the scenario's world (the contact world
     grasps at the gripper's grasp point and dwells for the fingers)."""
-    if scenario.world == "contact":
-        g = scenario.grasp
-        return (float(scenario.trajectory_duration), models.GRIPPER.tcp_offset,
-                float(g.dwell_s), float(g.hold_after_lift_s))
-    return (float(scenario.trajectory_duration),)
+    return scenario.world.plan_inputs(scenario.trajectory_duration)
 
 
 def scenario_plan(scenario):
@@ -160,8 +172,7 @@ def scenario_plan(scenario):
 
 
 def _check_gravity(scenario, outputs):
-    hw = scenario.hardware
-    if hw is not None and hw.gravity_by_robot and outputs.includes_gravity:
+    if scenario.hardware.gravity_by_robot and outputs.includes_gravity:
         raise ConfigError(
             f"hardware.gravity_compensation: 'robot' adds g(q) to every command, and the "
             f"controller {type(scenario.controller).__name__}'s torque includes g(q) too "
@@ -177,44 +188,23 @@ def _add_loggers(builder, period, ports):
     return loggers
 
 
-@dataclass
-class _ArmSide:
-    """What the builder adds between the controller and the arm, and what it logs."""
-
-    applied: OutputPort
-    logs: dict
-
-
-def _add_arm_side(builder, scenario, world, outputs, sensing, limits, x0, plan, models_):
-    hw, n = scenario.hardware, world.plant.num_velocities(world.arm)
-    state = world.plant.get_state_output_port(world.arm)
-    command = outputs.torque
-    if scenario.world == "contact" and scenario.grasp.payload_known and plan is not None:
-        command = contact.add_known_payload(builder, command, state, models_.with_gravity, plan)
-    path = add_command_path(builder, hw, command, state, scenario.plant, limits["effort"],
-                            scenario.seed, scenario.plant_config.time_step,
-                            contact.carry_opening() if scenario.world == "contact" else None)
-    builder.Connect(path.applied, world.plant.get_actuation_input_port(world.arm))
-    friction = add_friction(builder, hw, state, world.plant, world.arm,
-                            scenario.plant_config.time_step, models.ARM.short_names, x0[:n])
-    logs = {"state": state, "tau": outputs.torque, **outputs.logs}
-    optional = (("measured_state", sensing.measured, state), ("tau_held", path.held, command),
-                ("tau_demanded", path.demanded, path.held),
-                ("tau_applied", path.applied, path.demanded))
-    logs.update({name: port for name, port, same in optional if port is not same})
-    if friction is not None:
-        logs["tau_friction"] = friction
-    if scenario.world == "contact" and plan is not None:
-        contact.add_gripper_driver(builder, world, plan, scenario.grasp.finger_force_n)
-        record = contact.add_contact_monitor(builder, world, scenario.plant_config.time_step)
-        logs.update(contact.contact_log_ports(world, record))
-    return _ArmSide(path.applied, logs)
+def _add_hardware(builder, scenario, parts, limits, x0):
+    state = parts.plant.get_state_output_port(parts.arm)
+    twin = TwinInputs(plant=parts.plant, arm=parts.arm, true_arm=scenario.plant,
+                      effort_limits=limits["effort"], x0=x0, seed=scenario.seed,
+                      plant_step=scenario.plant_config.time_step,
+                      joint_names=models.ARM.short_names,
+                      gripper_opening=scenario.world.gripper_opening)
+    return scenario.hardware.add_to(builder, HardwareInputs(state, twin))
 
 
-def _add_world(builder, scenario):
-    if scenario.world == "contact":
-        return contact.add_contact_world(builder, scenario)
-    return add_welded_world(builder, scenario)
+def _actuate(builder, hardware, command, parts):
+    """The command through the hardware to the arm's actuation; the applied torque."""
+    if hardware.command is not None:
+        builder.Connect(command, hardware.command)
+    applied = hardware.actuation if hardware.actuation is not None else command
+    builder.Connect(applied, parts.plant.get_actuation_input_port(parts.arm))
+    return applied
 
 
 def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=True, plan=None):
@@ -222,7 +212,7 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
 
     trajectory: a SmoothJointTrajectory to track instead of the planned task (checked
     against the joint limits; the contact world's grasp needs the plan). meshcat: a
-    pydrake Meshcat to record on (see diagrams.replay). log: add the loggers (off for
+    pydrake Meshcat to record on (see loop.replay). log: add the loggers (off for
     linearisation). plan: the scenario's `scenario_plan`, when the caller has it (a
     campaign plans once for all its runs).
     """
@@ -233,32 +223,36 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
         plan = scenario_plan(scenario)
     trajectory = plan.trajectory if plan is not None else trajectory
     builder = DiagramBuilder()
-    world = _add_world(builder, scenario)
-    limits = models.arm_limits(world.plant, world.arm)
+    world = scenario.world
+    parts = world.add_to(builder, scenario)
+    limits = models.arm_limits(parts.plant, parts.arm)
     check_trajectory(trajectory, limits["lower"], limits["upper"])
     desired = _add_desired(builder, trajectory)
-    models_ = _controller_models(scenario)
-    state = world.plant.get_state_output_port(world.arm)
+    arm_models = _controller_models(builder, scenario)
+    state = parts.plant.get_state_output_port(parts.arm)
     x0 = initial_state(scenario, trajectory)
-    n = world.plant.num_velocities(world.arm)
-    sensing = add_sensing(builder, scenario.hardware, state, n, x0[:n])
-    inputs = _controller_inputs(scenario, desired, sensing.measured, trajectory, models_,
+    hardware = _add_hardware(builder, scenario, parts, limits, x0)
+    inputs = _controller_inputs(scenario, desired, hardware.measured, trajectory, arm_models,
                                 limits, x0)
     outputs = scenario.controller.add_to(builder, inputs)
     _check_gravity(scenario, outputs)
-    side = _add_arm_side(builder, scenario, world, outputs, sensing, limits, x0, plan, models_)
+    command = world.command_with_task(builder, outputs.torque, state, arm_models.with_gravity,
+                                      plan)
+    applied = _actuate(builder, hardware, command, parts)
+    logs = {"state": state, "tau": outputs.torque, **outputs.logs, **hardware.logs,
+            **world.add_task(builder, parts, plan, scenario.plant_config.time_step)}
     for name, port in (("state", state), ("desired", desired.stacked),
-                       ("torque", outputs.torque), ("applied_torque", side.applied)):
+                       ("torque", outputs.torque), ("applied_torque", applied)):
         builder.ExportOutput(port, name)
-    loggers = _add_loggers(builder, scenario.log_period, side.logs) if log else {}
+    loggers = _add_loggers(builder, scenario.log_period, logs) if log else {}
     visualization = None
     if meshcat is not None:
-        visualization = add_visualization(builder, world, meshcat, desired.q)
+        visualization = add_visualization(builder, parts, meshcat, desired.q)
     diagram = builder.Build()
     diagram.set_name(f"{type(scenario.controller).__name__.lower()}_pick_and_place")
-    return ClosedLoop(diagram=diagram, plant=world.plant, scene_graph=world.scene_graph,
-                      arm=world.arm, controller_model=models_.model,
-                      controller_model_with_gravity=models_.with_gravity, controller=outputs,
-                      loggers=loggers, trajectory=trajectory, plan=plan, scenario=scenario,
-                      x0=x0, limits=limits, sensing=sensing, visualization=visualization,
-                      world=world)
+    return ClosedLoop(diagram=diagram, plant=parts.plant, scene_graph=parts.scene_graph,
+                      arm=parts.arm, controller_model=arm_models.model,
+                      controller_model_with_gravity=arm_models.with_gravity,
+                      controller=outputs, loggers=loggers, trajectory=trajectory, plan=plan,
+                      scenario=scenario, x0=x0, limits=limits, hardware=hardware,
+                      visualization=visualization, world=parts)

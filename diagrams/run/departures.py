@@ -85,29 +85,20 @@ def departures(loop):
     scenario = loop.scenario
     controller = scenario.controller
     lines = []
-    if isinstance(controller, Nash) and loop.controller.game is not None:
-        setup = loop.controller.game
-        lines += game_departures(controller, setup.game, setup.solution)
+    if isinstance(controller, Nash) and loop.controller.setup is not None:
+        setup = loop.controller.setup
+        lines += game_departures(controller, setup.lq_game, setup.solution)
     else:
         lines.append(f"The controller is {type(controller).__name__}, not the paper's Nash "
                      "law (a comparison).")
     lines += [
         "The desired trajectory is only described: a pick-and-place over an obstacle is "
         "planned with Drake's InverseKinematics and joined by rest-to-rest quintics "
-        "(diagrams/task.py).",
+        "(diagrams/loop/task.py).",
         "(4) writes G for the gravity vector phi(q) of (1).",
     ]
-    if scenario.world == "contact":
-        lines.append("The world has contact: a parallel gripper (masses and forces assumed, "
-                     "models/generate.py) grasps the free block, on a discrete plant (Drake's "
-                     "SAP solver, 1 ms); the controller's model carries the gripper as one "
-                     "rigid body" + (" and, once lifted, the block's weight."
-                                     if scenario.grasp.payload_known else
-                                     ", and does not know the block."))
-    else:
-        lines.append("The world is the rigid-body model (1) without contact: the block is "
-                     "welded and only its picture moves in the replay.")
-    if scenario.hardware is not None:
+    lines.append(scenario.world.description())
+    if not scenario.hardware.is_ideal:
         lines.append("The arm is the experimental twin (hardware section): Baxter's torque "
                      "interface, actuators and sensors, at the levels the README documents "
                      "(published figures where they exist, assumptions otherwise).")

@@ -17,6 +17,7 @@ import numpy as np  # noqa: E402
 
 from baxter_nash import models
 
+from baxter_nash.diagrams.controllers import label_of  # noqa: E402
 from baxter_nash.diagrams.run.metrics import applied_torque  # noqa: E402
 
 NAMES = models.ARM.short_names
@@ -95,24 +96,20 @@ def make_figures(result, out_dir, ideal=None):
                                    "Players' costs on the ideal arm, cf. paper Fig. 5"))
     design = result.loop.controller.design
     if design is not None:
-        game = result.loop.controller.game
+        game = result.loop.controller.setup
         paths.append(_eigenvalue_figure(design.A_cl, out / "eigenvalues.png",
                                         game is not None and game.solution.time_varying))
     return paths
 
 
 def controller_label(scenario):
-    c = scenario.controller
-    name = type(c).__name__
-    preset = getattr(c, "preset", None)
-    if preset is not None and getattr(c, "weights", None) is None:
-        name = f"{name}, {preset} preset"
-    return name + (", on the twin" if scenario.hardware else "")
+    """The figure title's controller: its label, and the hardware it ran on."""
+    return f"{label_of(scenario.controller)}, on {scenario.hardware.name}"
 
 
 def _costs_figure(result, path, title):
     fig, axc = plt.subplots(figsize=(8, 5))
-    pred = result.loop.controller.game.predicted_costs()
+    pred = result.loop.controller.setup.predicted_costs()
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i in range(result.J.shape[1]):
         axc.plot(result.t, result.J[:, i], color=colors[i], label=f"J_{i + 1}(t), player {i + 1}")
@@ -120,7 +117,7 @@ def _costs_figure(result, path, title):
     axc.set_xlabel("time [s]")
     axc.set_ylabel("cost J_i [-]")
     axc.set_title(title)
-    if result.scenario.hardware:
+    if not result.scenario.hardware.is_ideal:
         axc.set_yscale("log")
     axc.grid(alpha=0.3)
     axc.legend(loc="lower right")

@@ -10,7 +10,6 @@ from baxter_nash import analysis as an
 from baxter_nash.analysis.alpha_choice import SETTLE_TIME_S
 from baxter_nash import models
 
-from baxter_nash.diagrams.world.contact import contact_metrics
 
 SCHEMA = "baxter-nash/metrics/2"
 
@@ -36,8 +35,7 @@ def applied_torque(result):
 def saturated(result):
     """Per sample, whether any joint's demanded torque exceeded its effort limit."""
     s = result.series
-    if "tau_applied" not in s or not result.scenario.hardware or \
-            not result.scenario.hardware.saturation:
+    if "tau_applied" not in s or not result.scenario.hardware.saturation:
         return np.zeros(len(result.t), dtype=bool)
     demanded = s.get("tau_demanded", s["tau"])
     return np.any(np.abs(demanded) > result.loop.limits["effort"], axis=1)
@@ -77,7 +75,7 @@ def _torques(result):
 
 
 def _game(result):
-    setup = result.loop.controller.game
+    setup = result.loop.controller.setup
     if setup is None or result.J is None:
         return {"control_energy_players": None, "cost_final": None,
                 "cost_predicted_optimum": None, "cost_relative_gap": None}
@@ -97,7 +95,7 @@ def _spectral_abscissa(result):
     """The design's closed-loop abscissa, and which model it belongs to."""
     d = result.loop.controller.design
     design = None if d is None else an.spectral_abscissa(d.A_cl)
-    exact = result.scenario.exact_model and result.scenario.hardware is None
+    exact = result.scenario.exact_model and result.scenario.hardware.is_ideal
     return {"design": design,
             "design_model": "the controller's error system with its gains (nominal model)",
             "actual": design if exact else None,
@@ -120,8 +118,39 @@ def compute_metrics(result):
         **_torques(result),
         **_game(result),
         "closed_loop_spectral_abscissa": _spectral_abscissa(result),
-        **({"block": contact_metrics(result)} if "block_state" in result.series else {}),
+        **result.scenario.world.metrics(result),
         "simulated_time_s": sim_time,
         "wall_time_s": wall,
         "real_time_factor": sim_time / wall if wall > 0 else None,
     }
+
+
+def _worst(per_joint):
+    """The largest of a {joint: value} table, and its joint (None, None when empty)."""
+    values = {k: v for k, v in per_joint.items() if v is not None}
+    if not values:
+        return None, None
+    joint = max(values, key=values.get)
+    return values[joint], joint
+
+
+def table_row(metrics):
+    """A run's figures for one row of a table (compare, campaign, twin effects): each
+    per-joint figure as its worst joint, the costs beside their optima, the status."""
+    rms_settled, rms_joint = _worst(metrics["tracking_error_rms_after_settling_rad"])
+    final, optimum = metrics["cost_final"], metrics["cost_predicted_optimum"]
+    return dict(
+        tracking_error_rms_after_settling_max_rad=rms_settled,
+        tracking_error_rms_after_settling_joint=rms_joint,
+        tracking_error_rms_max_rad=_worst(metrics["tracking_error_rms_rad"])[0],
+        tracking_error_max_rad=_worst(metrics["tracking_error_max_rad"])[0],
+        final_error_max_rad=metrics["final_error_max_rad"],
+        peak_torque_max_nm=_worst(metrics["peak_torque_nm"])[0],
+        peak_torque_fraction_of_limit=metrics["peak_torque_fraction_of_limit"],
+        control_energy_torque_n2m2s=metrics["control_energy_torque_n2m2s"],
+        time_saturated_s=metrics["time_saturated_s"],
+        cost_final=final,
+        cost_ratio=None if final is None else [a / b if b else None
+                                               for a, b in zip(final, optimum)],
+        status=metrics["status"]["status"],
+        real_time_factor=metrics["real_time_factor"])

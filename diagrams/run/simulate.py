@@ -17,6 +17,7 @@ from baxter_nash import models
 from baxter_nash.analysis import running_costs
 
 from baxter_nash.diagrams.loop.closed_loop import ClosedLoop, build_closed_loop
+from baxter_nash.diagrams.hardware import Hardware
 from baxter_nash.diagrams.scenario import Scenario
 
 LIMIT_MARGIN_RAD = 1e-3     # a joint this far past its limit has left it
@@ -75,8 +76,8 @@ class SimulationResult:
 
     @property
     def n_players(self):
-        game = self.loop.controller.game
-        return game.game.N if game is not None else 0
+        game = self.loop.controller.setup
+        return game.lq_game.N if game is not None else 0
 
     def timeseries(self):
         """Every logged array by name (README lists them); on the twin also what the
@@ -98,14 +99,8 @@ def make_simulator(loop: ClosedLoop, x0=None):
     sim = Simulator(loop.diagram)
     ApplySimulatorConfig(loop.scenario.simulator_config, sim)
     ctx = sim.get_mutable_context()
-    x0 = loop.x0 if x0 is None else x0
     loop.diagram.SetRandomContext(ctx, RandomGenerator(loop.scenario.seed))
-    plant_ctx = loop.plant.GetMyMutableContextFromRoot(ctx)
-    loop.plant.SetPositionsAndVelocities(plant_ctx, loop.arm, x0)
-    if loop.world.gripper is not None:
-        from baxter_nash.diagrams.world.contact import OPEN
-        loop.plant.SetPositions(plant_ctx, loop.world.gripper, [OPEN, OPEN])
-    loop.sensing.initialize(ctx, x0)
+    loop.set_initial_state(ctx, x0)
     return sim
 
 
@@ -182,7 +177,7 @@ def _logged(loop, ctx):
 
 def run_loop(loop: ClosedLoop, progress=None):
     """Simulate a built loop for its scenario's duration; the SimulationResult (metrics
-    not yet computed, see diagrams.metrics)."""
+    not yet computed, see diagrams.run.metrics)."""
     sim = make_simulator(loop)
     status = RunStatus()
     sim.set_monitor(limits_monitor(loop, status))
@@ -205,9 +200,9 @@ def run_loop(loop: ClosedLoop, progress=None):
     result = SimulationResult(scenario=loop.scenario, t=t, q=state[:, :n], v=state[:, n:],
                               q_des=desired[:, :n], v_des=desired[:, n:], series=data,
                               status=status, wall_time_s=wall, loop=loop)
-    game = loop.controller.game
+    game = loop.controller.setup
     if game is not None and len(t) >= 3:
-        result.J = running_costs(t, game.game.Q, game.game.R, data["e"], result.u)
+        result.J = running_costs(t, game.lq_game.Q, game.lq_game.R, data["e"], result.u)
     return result
 
 
@@ -225,19 +220,17 @@ def simulate(scenario: Scenario, meshcat=None, progress=None, plan=None):
 
 
 def ideal_of(scenario: Scenario):
-    """The same scenario and seed on the ideal arm: no hardware slot, the simulated arm
-    equal to the controller's model, a continuous plant (the paper's "simulated"); the
-    contact world keeps its discrete plant, which its contact needs."""
-    from baxter_nash.diagrams.scenario import default_plant_config
-    config = scenario.plant_config if scenario.world == "contact" else default_plant_config()
-    return dataclasses.replace(scenario, hardware=None, plant=scenario.controller_model,
-                               plant_config=config)
+    """The same scenario and seed on the ideal arm: every hardware effect off, the
+    simulated arm equal to the controller's model, the world's ideal plant (the paper's
+    "simulated": continuous; the contact world keeps its discrete plant)."""
+    return dataclasses.replace(scenario, hardware=Hardware(), plant=scenario.controller_model,
+                               plant_config=scenario.world.ideal_plant_config(scenario))
 
 
 def add_ideal_run(result):
     """On the twin, also run the ideal arm; kept as `ideal` and in the metrics under
     "ideal" (nothing on the ideal arm itself). Returns the result."""
-    if result.scenario.hardware is not None:
+    if not result.scenario.hardware.is_ideal:
         result.ideal = simulate(ideal_of(result.scenario))
         result.metrics["ideal"] = {k: v for k, v in result.ideal.metrics.items()
                                    if k not in ("config", "versions", "schema")}

@@ -19,7 +19,8 @@ from baxter_nash.systems import SmoothJointTrajectory
 
 from baxter_nash.diagrams.loop.closed_loop import build_closed_loop
 from baxter_nash.diagrams.controllers import Nash
-from baxter_nash.diagrams.scenario import ArmModel, as_welded
+from baxter_nash.diagrams.arm import ArmDeviation
+from baxter_nash.diagrams.scenario import as_welded
 
 RESIDUAL_TOL = 1e-9
 EQUILIBRIUM_TOL = 1e-6     # as Drake's Linearize checks it
@@ -230,7 +231,7 @@ def exact_counterpart(scenario):
     the arm carries the gripper as one body if the scenario's world is the contact
     world): where the model-error margins start."""
     welded = as_welded(scenario)
-    exact = ArmModel(with_gripper=welded.controller_model.with_gripper)
+    exact = ArmDeviation(with_gripper=welded.controller_model.with_gripper)
     return dataclasses.replace(welded, plant=exact, controller_model=exact)
 
 

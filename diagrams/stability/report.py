@@ -9,7 +9,7 @@ Checks (all with Drake's tools on the real diagram):
   decreasing along the simulated run (and e' P_i e where Q_i + sum_j K_j' R_ij K_j > 0);
 - margins: the true arm heavier or lighter than the controller's model (masses and
   inertias scaled), and an unmodelled payload at the gripper, followed from the exact
-  model by continuation (diagrams.equilibrium).
+  model by continuation (diagrams.stability.equilibrium).
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ from baxter_nash import models
 from baxter_nash.analysis import linearization as lin
 
 from baxter_nash.diagrams.stability import equilibrium as eq
-from baxter_nash.diagrams.loop.closed_loop import build_closed_loop
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.scenario import as_welded
 from baxter_nash.diagrams.stability.sampled import twin_section
@@ -56,7 +55,7 @@ def _equilibrium_section(exact, A_cl):
 
 
 def _taylor_section(exact, run, A_cl, instants):
-    loop = build_closed_loop(exact, log=False)
+    loop = run.loop
     ctx = loop.diagram.CreateDefaultContext()
     idx = lin.state_indices(loop.diagram, ctx, loop.plant)
     alpha = exact.controller.alpha * np.eye(loop.n)
@@ -73,7 +72,7 @@ def _taylor_section(exact, run, A_cl, instants):
 
 
 def _lyapunov_section(run, setup):
-    game, sol = setup.game, setup.solution
+    game, sol = setup.lq_game, setup.solution
     X, xmin = lin.lyapunov_certificate(sol.A_cl)
     E = run.series["e"]
     V = np.einsum("ti,ij,tj->t", E, X, E)
@@ -141,14 +140,14 @@ def _margins_section(exact, A_cl, samples):
 def stability_report(scenario, instants=(1.0, 4.0, 8.0, 12.0, 16.0, 19.0), margins=True,
                      samples=None):
     """Every check of the module docstring, as a JSON-ready dict (see README); on the
-    twin also its sampled, delayed loop (diagrams.sampled_stability)."""
+    twin also its sampled, delayed loop (diagrams.stability.sampled)."""
     scenario.validate()
     if not isinstance(scenario.controller, Nash):
         raise ConfigError(f"controller: the stability report linearises the Nash error system; "
                           f"got {type(scenario.controller).__name__}")
     exact = _exact(scenario)
     run = simulate(dataclasses.replace(exact, duration=max(max(instants) + 1.0, 20.0)))
-    setup = run.loop.controller.game
+    setup = run.loop.controller.setup
     A_cl = setup.solution.A_cl
     report = {"schema": "baxter-nash/stability/1", "config": scenario.as_dict(),
               "equilibrium": _equilibrium_section(exact, A_cl),
@@ -159,8 +158,8 @@ def stability_report(scenario, instants=(1.0, 4.0, 8.0, 12.0, 16.0, 19.0), margi
     if margins:
         samples = samples or dict(mass_scale=[0.5, 1.05, 1.5, 2.0], payload_kg=[0.5, 1.0, 2.0])
         report["margins"] = _margins_section(exact, A_cl, samples)
-    if scenario.hardware is not None:
-        report["twin"] = twin_section(_infinite(scenario), setup.game, setup.solution)
+    if not scenario.hardware.is_ideal:
+        report["twin"] = twin_section(_infinite(scenario), setup.lq_game, setup.solution)
     return report
 
 

@@ -1,8 +1,9 @@
 """Controllers compared on the same scenario and seed: the ideal arm and, when the
 scenario has a hardware section, the twin; and each linear-feedback design's margins.
 
-A comparison file is a scenario file (its `controller:` is not used) with a list
-`controllers:` of tagged controllers and optional `labels:` for the tables.
+A comparison file has a `base:` scenario (every scenario field; its `controller:` is
+not used), a list `controllers:` of tagged controllers and optional `labels:` for the
+tables, as a campaign file has.
 """
 
 import csv
@@ -12,11 +13,14 @@ from pathlib import Path
 
 from baxter_nash.analysis import sampled
 
-from baxter_nash.diagrams.stability import equilibrium as eq
-from baxter_nash.diagrams.controllers import Controller, InverseDynamicsPD, Nash, NashIntegral, PDGravity, TeamLQR
-from baxter_nash.diagrams.scenario import Scenario
-from baxter_nash.diagrams.run.simulate import ideal_of, simulate
 from baxter_nash.diagrams.config.yaml_schema import ConfigError, load_typed, read_text
+from baxter_nash.diagrams.controllers import (Controller, InverseDynamicsPD, Nash, NashIntegral,
+                                              PDGravity, TeamLQR, label_of)
+from baxter_nash.diagrams.loop.closed_loop import controller_model_plant
+from baxter_nash.diagrams.run.metrics import table_row
+from baxter_nash.diagrams.run.simulate import ideal_of, simulate
+from baxter_nash.diagrams.scenario import Scenario
+from baxter_nash.diagrams.stability import equilibrium as eq
 
 COLUMNS = ("controller", "world", "tracking_error_rms_rad", "tracking_error_max_rad",
            "final_error_max_rad", "peak_torque_nm", "control_energy", "cost_1", "cost_2",
@@ -30,9 +34,10 @@ def _default_controllers():
 
 
 @dataclass
-class Comparison(Scenario):
-    """A scenario and the controllers to run on it (README, "Controllers compared")."""
+class Comparison:
+    """A base scenario and the controllers to run on it (README, "Controllers compared")."""
 
+    base: Scenario = field(default_factory=Scenario)
     controllers: list[Controller] = field(default_factory=_default_controllers)
     labels: list[str] = field(default_factory=list)
 
@@ -43,57 +48,40 @@ class Comparison(Scenario):
             raise ConfigError(f"labels: {len(self.labels)} labels for {len(self.controllers)} "
                               "controllers; give one per controller, or none")
         for k, c in enumerate(self.controllers):
-            c.validate(f"controllers[{k}]")
-        return Scenario.validate(self.base())
-
-    def base(self):
-        return Scenario(**{f.name: getattr(self, f.name) for f in dataclasses.fields(Scenario)})
+            c.validate(f"controllers[{k}]", self.base.n_joints)
+        self.base.validate()
+        return self
 
     def names(self):
-        return list(self.labels) or [label(c) for c in self.controllers]
-
-
-def label(controller):
-    """A short name: the class, and its preset or gains where it has them."""
-    name = type(controller).__name__
-    if isinstance(controller, PDGravity):
-        return f"{name} ({controller.gains})"
-    if isinstance(controller, InverseDynamicsPD):
-        return f"{name} ({'matched' if controller.matched else 'given'})"
-    return name
+        return list(self.labels) or [label_of(c) for c in self.controllers]
 
 
 def load_comparison(filename):
     text = read_text(filename)
     cmp = load_typed(Comparison, text, Comparison(), f"comparison {filename}")
-    cmp.validate()
-    return cmp
+    return cmp.validate()
 
 
 def _worlds(comparison):
-    base = comparison.base()
+    base = comparison.base
     worlds = [("ideal", ideal_of(base))]
-    if base.hardware is not None:
+    if not base.hardware.is_ideal:
         worlds.append(("twin", base))
     return worlds
 
 
-def _worst(per_joint):
-    values = [v for v in per_joint.values() if v is not None]
-    return max(values) if values else None
-
-
 def row_of(name, world, metrics):
-    cost = metrics["cost_final"] or [None, None]
+    """The comparison's row of a run (its columns from run.metrics.table_row)."""
+    r = table_row(metrics)
+    cost = r["cost_final"] or [None, None]
     return dict(controller=name, world=world,
-                tracking_error_rms_rad=_worst(metrics["tracking_error_rms_after_settling_rad"]),
-                tracking_error_max_rad=_worst(metrics["tracking_error_max_rad"]),
-                final_error_max_rad=metrics["final_error_max_rad"],
-                peak_torque_nm=_worst(metrics["peak_torque_nm"]),
-                control_energy=metrics["control_energy_torque_n2m2s"],
+                tracking_error_rms_rad=r["tracking_error_rms_after_settling_max_rad"],
+                tracking_error_max_rad=r["tracking_error_max_rad"],
+                final_error_max_rad=r["final_error_max_rad"],
+                peak_torque_nm=r["peak_torque_max_nm"],
+                control_energy=r["control_energy_torque_n2m2s"],
                 cost_1=cost[0], cost_2=cost[1] if len(cost) > 1 else None,
-                time_saturated_s=metrics["time_saturated_s"],
-                stable=metrics["status"]["status"] == "ok")
+                time_saturated_s=r["time_saturated_s"], stable=r["status"] == "ok")
 
 
 def run_comparison(comparison, progress=None):
@@ -119,8 +107,7 @@ def margins_of(controller, scenario, delay=True):
         for key, (value, bracketed, _) in eq.model_error_margins(exact, sag).items():
             out[f"{key}_max{suffix}"] = value if bracketed else None
     if delay:
-        from baxter_nash.diagrams.loop.closed_loop import build_closed_loop
-        design = build_closed_loop(exact, log=False).controller.design
+        design = controller.design(controller_model_plant(exact), exact.duration)
         out["delay_margin_s"] = (None if design is None else
                                  sampled.continuous_delay_margin(design.A, design.B, design.K))
     return out

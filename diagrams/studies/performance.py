@@ -21,12 +21,14 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.controllers import InverseDynamics, InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (Adder, Demultiplexer, LogVectorOutput, MatrixGain,
+                                        SharedPointerSystem,
                                         Multiplexer, TrajectorySource, ZeroOrderHold)
 
 from baxter_nash.diagrams.loop.closed_loop import build_closed_loop, initial_state, scenario_plan
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.simulate import RunStatus, limits_monitor, make_simulator
-from baxter_nash.diagrams.world.welded import add_welded_world, arm_plant
+from baxter_nash.diagrams.arm import arm_plant
+from baxter_nash.diagrams.world.welded import Welded, add_welded_world
 
 
 @dataclass
@@ -83,16 +85,17 @@ def cpp_loop(scenario, log=True):
     from C++ primitives, held by a ZeroOrderHold."""
     plan = scenario_plan(scenario)
     builder = DiagramBuilder()
-    world = add_welded_world(builder, dataclasses.replace(scenario, world="welded"))
+    world = add_welded_world(builder, dataclasses.replace(scenario, world=Welded()))
     plant, n = world.plant, world.plant.num_velocities(world.arm)
     model, _ = arm_plant(scenario.controller_model, scenario.seed)
+    SharedPointerSystem.AddToBuilder(builder, model)     # the controllers keep a reference
     kp, kd = _matched_gains(scenario)
     source = builder.AddSystem(TrajectorySource(plan.trajectory.to_piecewise_polynomial(),
                                                 output_derivative_order=0))
     split = builder.AddSystem(Demultiplexer([2 * n, n]))
     builder.Connect(source.get_output_port(), split.get_input_port())
     state = plant.get_state_output_port(world.arm)
-    h = scenario.hardware.control_period if scenario.hardware else 0.0
+    h = scenario.hardware.control_period
     if h:
         torque = _pd_computed_torque(builder, model, kp, kd, split.get_output_port(0),
                                      split.get_output_port(1), state)
@@ -112,7 +115,6 @@ def cpp_loop(scenario, log=True):
             LogVectorOutput(port, builder, scenario.log_period)
     builder.ExportOutput(torque, "torque")
     diagram = builder.Build()
-    diagram.model = model          # the controllers do not keep their plant alive
     return Loop(diagram, plant, world.arm, initial_state(scenario, plan.trajectory),
                 diagram.GetOutputPort("torque"), scenario)
 

@@ -12,13 +12,14 @@ import dataclasses
 import numpy as np
 
 from baxter_nash.diagrams.hardware.config import Hardware
-from baxter_nash.diagrams.scenario import ArmModel
+from baxter_nash.diagrams.arm import ArmDeviation
+from baxter_nash.diagrams.run.metrics import table_row
 from baxter_nash.diagrams.run.simulate import ideal_of, simulate
 
 
 def _alone(twin, **fields):
-    hw = Hardware(control_rate_hz=twin.hardware.control_rate_hz)
-    plant = fields.pop("plant", ArmModel())
+    hw = Hardware(control_rate_hz=twin.hardware.control_rate_hz, gravity_compensation="robot")
+    plant = fields.pop("plant", ArmDeviation())
     return dataclasses.replace(twin, hardware=dataclasses.replace(hw, **fields), plant=plant)
 
 
@@ -92,17 +93,17 @@ def prototype_scenarios(twin):
     only the latency of the twin's other effects."""
     from baxter_nash.diagrams.controllers import Nash
 
-    def case(latency, plant=ArmModel(), gravity_model="calibrated"):
-        hw = Hardware(control_rate_hz=twin.hardware.control_rate_hz,
-                      command_latency_s=latency, gravity_model=gravity_model)
+    def case(latency, plant=ArmDeviation(), gravity_model="calibrated"):
+        hw = Hardware(control_rate_hz=twin.hardware.control_rate_hz, command_latency_s=latency,
+                      gravity_compensation="robot", gravity_model=gravity_model)
         return dataclasses.replace(twin, controller=Nash(preset="paper"), hardware=hw,
-                                   plant=plant, controller_model=ArmModel())
-    heavy = ArmModel(mass_scale=1.1, payload_kg=0.3)
+                                   plant=plant, controller_model=ArmDeviation())
+    heavy = ArmDeviation(mass_scale=1.1, payload_kg=0.3)
     lag = twin.hardware.command_latency_s
     return {"exact model, 1 kHz hold, no delay": case(0.0),
             f"exact model, {1e3 * lag:g} ms delay": case(lag),
             f"mass x1.05, compensation from the true arm, {1e3 * lag:g} ms":
-                case(lag, ArmModel(mass_scale=1.05)),
+                case(lag, ArmDeviation(mass_scale=1.05)),
             f"mass x1.1 + 0.3 kg, compensation from the true arm, {1e3 * lag:g} ms":
                 case(lag, heavy),
             f"mass x1.1 + 0.3 kg, compensation from the nominal model, {1e3 * lag:g} ms":
@@ -128,18 +129,14 @@ def prototype_markdown(rows):
 
 def measure(scenario):
     """The table's figures of one run."""
-    run = simulate(scenario)
-    m = run.metrics
-    ratio = None
-    if m["cost_final"] is not None:
-        ratio = [a / b for a, b in zip(m["cost_final"], m["cost_predicted_optimum"])]
-    rms = {k: v for k, v in m["tracking_error_rms_after_settling_rad"].items() if v is not None}
-    return dict(rms_max_rad=max(rms.values()) if rms else float("nan"),
-                rms_joint=max(rms, key=rms.get) if rms else "-",
-                final_max_rad=m["final_error_max_rad"],
-                peak_torque_fraction=m["peak_torque_fraction_of_limit"],
-                cost_ratio=ratio, status=m["status"]["status"],
-                real_time_factor=m["real_time_factor"])
+    r = table_row(simulate(scenario).metrics)
+    rms = r["tracking_error_rms_after_settling_max_rad"]
+    return dict(rms_max_rad=float("nan") if rms is None else rms,
+                rms_joint=r["tracking_error_rms_after_settling_joint"] or "-",
+                final_max_rad=r["final_error_max_rad"],
+                peak_torque_fraction=r["peak_torque_fraction_of_limit"],
+                cost_ratio=r["cost_ratio"], status=r["status"],
+                real_time_factor=r["real_time_factor"])
 
 
 def table(scenarios, progress=None):

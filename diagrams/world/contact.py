@@ -20,15 +20,19 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.controllers import PidController
 from pydrake.systems.framework import OutputPort
-from pydrake.systems.primitives import Adder, Saturation, TrajectorySource
+from pydrake.systems.primitives import (Adder, Saturation, SharedPointerSystem,
+                                        TrajectorySource)
 from pydrake.trajectories import PiecewisePolynomial
 
 from baxter_nash import models
 from baxter_nash.models import generate as scene
 from baxter_nash.systems import ContactMonitor, KnownPayload
 
-from baxter_nash.diagrams.controllers.nash import check_number
-from baxter_nash.diagrams.world.welded import TRUE_ARM_STREAM, World, add_arm
+from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, add_arm
+from baxter_nash.diagrams.config.validators import check_bool, check_number
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
+from baxter_nash.diagrams.world.parts import WorldParts
+from baxter_nash.diagrams.world.welded import Welded, default_plant_config
 
 FINGER_KP, FINGER_KD = 2000.0, 4.0     # N/m, N s/m: the fingers' position loop
 OPEN = 0.04                            # m, each finger's half-opening when open
@@ -36,7 +40,7 @@ OPEN = 0.04                            # m, each finger's half-opening when open
 
 @dataclass
 class Grasp:
-    """The contact world's grasp (used with world: contact).
+    """The contact world's grasp (`world: !Contact {grasp: ...}`).
 
     finger_force_n: each finger's force limit when closing on the block (N);
     payload_known: after the lift the controller's model includes the block's weight;
@@ -55,10 +59,7 @@ class Grasp:
     def validate(self, prefix="grasp"):
         check_number(f"{prefix}.finger_force_n", self.finger_force_n, 0.0,
                      models.GRIPPER.force_limit)
-        if not isinstance(self.payload_known, bool):
-            from baxter_nash.diagrams.config.yaml_schema import ConfigError
-            raise ConfigError(f"{prefix}.payload_known: {self.payload_known!r} is invalid; "
-                              "write true or false")
+        check_bool(f"{prefix}.payload_known", self.payload_known)
         check_number(f"{prefix}.dwell_s", self.dwell_s, 0.2, 10.0, low_open=False)
         check_number(f"{prefix}.hold_after_lift_s", self.hold_after_lift_s, 0.0, 30.0,
                      low_open=False)
@@ -88,7 +89,7 @@ def add_contact_world(builder, scenario):
     scn = models.add_contact_scene(plant)
     plant.Finalize()
     _filter_self_collisions(plant, scene_graph, [arm, gripper])
-    return World(plant, scene_graph, arm, scn, gripper)
+    return WorldParts(plant, scene_graph, arm, scn, gripper)
 
 
 def finger_schedule(plan):
@@ -122,7 +123,7 @@ def add_known_payload(builder, command, state, model, plan):
     payload = builder.AddNamedSystem("known_payload", KnownPayload(
         model, models.ARM.gripper_frame, [0.0, 0.0, plan.tcp_offset], scene.BLOCK_MASS,
         plan.grasp_end, plan.release_time))
-    payload.model = model
+    SharedPointerSystem.AddToBuilder(builder, model)     # KnownPayload keeps a reference
     builder.Connect(state, payload.state)
     total = builder.AddNamedSystem("command_with_payload", Adder(2, command.size()))
     builder.Connect(command, total.get_input_port(0))
@@ -206,4 +207,73 @@ def contact_metrics(result):
         obstacle_contact_s=None if record[1] < 0.0 else float(record[1]),
         max_finger_penetration_m=float(record[0]),
         max_penetration_m=float(record[2]),
-        **_carried(result.t, X_WT, X_WB, plan, loop.scenario.grasp.drop_distance_m))
+        **_carried(result.t, X_WT, X_WB, plan, loop.scenario.world.grasp.drop_distance_m))
+
+
+@dataclass
+class Contact:
+    """`world: !Contact {grasp: ...}`: the gripper on the arm, the free block and the grasp
+    on a discrete plant (SAP); the task's verdict is in the metrics' `block`."""
+
+    grasp: Grasp = dataclasses.field(default_factory=Grasp)
+
+    def validate(self, scenario):
+        self.grasp.validate("world.grasp")
+        if not scenario.plant_config.time_step:
+            raise ConfigError("plant_config.time_step: 0.0 is invalid for world: !Contact; "
+                              "the contact world is a discrete plant (SAP), e.g. 0.001")
+        return self
+
+    @property
+    def gripper_opening(self):
+        """The controller's model carries the gripper as one body, fingers on the block."""
+        return carry_opening()
+
+    def plan_inputs(self, trajectory_duration):
+        """The arguments of loop.task.plan_pick_and_place: the grasp point beyond the
+        gripper frame, and the dwells for the fingers."""
+        g = self.grasp
+        return (float(trajectory_duration), models.GRIPPER.tcp_offset, float(g.dwell_s),
+                float(g.hold_after_lift_s))
+
+    def add_to(self, builder, scenario):
+        return add_contact_world(builder, scenario)
+
+    def command_with_task(self, builder, command, state, model, plan):
+        """The command plus the block's weight once carried, when the controller knows it."""
+        if not self.grasp.payload_known or plan is None:
+            return command
+        return add_known_payload(builder, command, state, model, plan)
+
+    def add_task(self, builder, parts, plan, grasp_period):
+        """The fingers' driver and the contact monitor; the ports they log."""
+        if plan is None:
+            return {}
+        add_gripper_driver(builder, parts, plan, self.grasp.finger_force_n)
+        return contact_log_ports(parts, add_contact_monitor(builder, parts, grasp_period))
+
+    def set_initial_state(self, parts, plant_context):
+        parts.plant.SetPositions(plant_context, parts.gripper, [OPEN, OPEN])
+
+    def metrics(self, result):
+        return {"block": contact_metrics(result)} if "block_state" in result.series else {}
+
+    def welded_counterpart(self, scenario):
+        """The welded world whose arm carries the gripper as one rigid body (fingers on
+        the block, as the controller's model has it), continuous, without hardware."""
+        from baxter_nash.diagrams.hardware import Hardware
+        return dataclasses.replace(
+            scenario, world=Welded(), hardware=Hardware(), plant_config=default_plant_config(),
+            plant=dataclasses.replace(scenario.plant, with_gripper=True),
+            controller_model=dataclasses.replace(scenario.controller_model, with_gripper=True))
+
+    def ideal_plant_config(self, scenario):
+        """The contact world keeps its discrete plant, which its contact needs."""
+        return scenario.plant_config
+
+    def description(self):
+        return ("The world has contact: a parallel gripper (masses and forces assumed, "
+                "models/generate.py) grasps the free block, on a discrete plant (Drake's "
+                "SAP solver, 1 ms); the controller's model carries the gripper as one "
+                "rigid body" + (" and, once lifted, the block's weight."
+                                if self.grasp.payload_known else ", and does not know the block."))

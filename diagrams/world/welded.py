@@ -1,64 +1,31 @@
-"""The simulated world: Baxter's arm (the true one, with its model errors) and the scene."""
+"""The welded world: Baxter's true arm (with its model errors) and the scene, the block
+welded, on a continuous plant: the rigid-body model (1), for the exact checks and Drake's
+linearisation."""
 
-from __future__ import annotations
-
-import typing
+import dataclasses
 from dataclasses import dataclass
 
-from pydrake.geometry import CollisionFilterDeclaration, SceneGraph
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
-from pydrake.multibody.tree import BodyIndex, ModelInstanceIndex
+from pydrake.geometry import CollisionFilterDeclaration
+from pydrake.multibody.plant import AddMultibodyPlant
+from pydrake.multibody.tree import BodyIndex
 
 from baxter_nash import models
-import baxter_nash.models.generate  # noqa: F401
-from baxter_nash import models
+from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, add_arm
+from baxter_nash.diagrams.world.parts import WorldParts
 
 
-@dataclass
-class World:
-    plant: MultibodyPlant
-    scene_graph: SceneGraph
-    arm: ModelInstanceIndex
-    scene: ModelInstanceIndex
-    gripper: typing.Optional[ModelInstanceIndex] = None   # the contact world's
-
-
-# Random streams of the scenario's seed (the initial error draws from the seed alone).
-TRUE_ARM_STREAM, MODEL_STREAM = 1, 2
-
-
-def add_arm(plant, model, seed, stream, lumped_gripper=None):
-    """The arm with an ArmModel's errors, its link perturbation drawn from (seed, stream);
-    with_gripper (or lumped_gripper, a finger half-opening) adds the gripper as one body."""
-    arm = models.add_baxter_arm(plant, mass_scale=model.mass_scale, payload_kg=model.payload_kg,
-                                link_changes=model.link_changes(seed, stream),
-                                damping_scale=model.damping_scale,
-                                payload_offset=model.payload_offset_m)
-    if lumped_gripper is None and model.with_gripper:
-        lumped_gripper = models.generate.BLOCK_SIZE / 2
-    if lumped_gripper is not None:
-        models.add_gripper_mass(plant, arm, lumped_gripper)
-    return arm
-
-
-def arm_plant(model, seed=0, stream=MODEL_STREAM, gravity=True, gripper_opening=None):
-    """A standalone, finalised arm plant with an ArmModel's errors (a controller's model,
-    or the robot's own model of itself); gravity False switches its gravity off;
-    gripper_opening: the gripper's mass as one rigid body, fingers at this half-opening
-    (the contact world's arm carries its gripper)."""
-    plant = MultibodyPlant(0.0)
-    arm = add_arm(plant, model, seed, stream, gripper_opening)
-    if not gravity:
-        plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-    plant.Finalize()
-    return plant, arm
+def default_plant_config():
+    """Drake's MultibodyPlantConfig of a continuous plant (the welded world's)."""
+    from pydrake.multibody.plant import MultibodyPlantConfig
+    return MultibodyPlantConfig(time_step=0.0, discrete_contact_approximation="lagged",
+                                use_sampled_output_ports=False)
 
 
 def add_welded_world(builder, scenario):
     """The true arm and the scene (block welded) in a plant made from plant_config.
 
-    This is the rigid-body model (1) with no contact: the block is welded and the arm's
-    own cylinders overlap at the joints, so every collision is filtered out.
+    The block is welded and the arm's own cylinders overlap at the joints, so every
+    collision is filtered out.
     """
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     plant.set_name("baxter")
@@ -69,4 +36,51 @@ def add_welded_world(builder, scenario):
         [plant.get_body(BodyIndex(i)) for i in range(plant.num_bodies())])
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeWithin(everything))
-    return World(plant, scene_graph, arm, scene)
+    return WorldParts(plant, scene_graph, arm, scene)
+
+
+@dataclass
+class Welded:
+    """`world: !Welded {}`: the block welded, only its picture moves in the replay; the
+    grasp point is the gripper frame of the bare arm."""
+
+    gripper_opening = None        # the controller's model carries no gripper
+
+    def validate(self, scenario):
+        return self
+
+    def plan_inputs(self, trajectory_duration):
+        """The arguments of loop.task.plan_pick_and_place for this world."""
+        return (float(trajectory_duration),)
+
+    def add_to(self, builder, scenario):
+        return add_welded_world(builder, scenario)
+
+    def command_with_task(self, builder, command, state, model, plan):
+        """The controller's command as the task adjusts it (nothing here)."""
+        return command
+
+    def add_task(self, builder, parts, plan, grasp_period):
+        """The task's own systems and the ports they log (none here)."""
+        return {}
+
+    def set_initial_state(self, parts, plant_context):
+        pass
+
+    def metrics(self, result):
+        """The task's own metrics (none here: the tracking metrics say it all)."""
+        return {}
+
+    def welded_counterpart(self, scenario):
+        """The scenario on a continuous plant, without hardware: linearisable."""
+        from baxter_nash.diagrams.hardware import Hardware
+        return dataclasses.replace(scenario, hardware=Hardware(),
+                                   plant_config=default_plant_config())
+
+    def ideal_plant_config(self, scenario):
+        """The plant of this world's ideal run (the paper's "simulated"): continuous."""
+        return default_plant_config()
+
+    def description(self):
+        return ("The world is the rigid-body model (1) without contact: the block is "
+                "welded and only its picture moves in the replay.")

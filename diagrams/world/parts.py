@@ -1,0 +1,18 @@
+"""What a world adds to the builder: the plant with the true arm, its scene graph and the
+model instances a loop wires to."""
+
+import typing
+from dataclasses import dataclass
+
+from pydrake.geometry import SceneGraph
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+
+
+@dataclass
+class WorldParts:
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    arm: ModelInstanceIndex
+    scene: ModelInstanceIndex
+    gripper: typing.Optional[ModelInstanceIndex] = None   # the contact world's

@@ -119,7 +119,8 @@ def _run_scenario(cfg, out, overwrite, no_replay):
             from baxter_nash.diagrams.loop import replay
             meshcat = replay.start_meshcat()
         from baxter_nash.diagrams.controllers import label_of
-        print(f"baxter-nash run: {label_of(cfg.controller)} on {cfg.hardware.name}, "
+        model = "" if cfg.exact_model else " (the arm differs from the controller's model)"
+        print(f"baxter-nash run: {label_of(cfg.controller)} on {cfg.hardware.name}{model}, "
               f"{cfg.duration} s", flush=True)
         loop = build_closed_loop(cfg, meshcat=meshcat)
         result = run_loop(loop, progress=_progress())

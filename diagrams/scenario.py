@@ -67,7 +67,7 @@ class Scenario:
             raise ConfigError(f"controller: {self.controller!r} is not a controller; choose "
                               + ", ".join(f"!{c.__name__}" for c in CONTROLLERS))
         self.controller.validate("controller", self.n_joints)
-        self.hardware.validate(self.n_joints, "hardware")
+        self.hardware.validate("hardware", self.n_joints)
         self._validate_rates()
         if not isinstance(self.world, WORLDS) and not hasattr(self.world, "add_to"):
             raise ConfigError(f"world: {self.world!r} is not a world; choose "

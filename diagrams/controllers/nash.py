@@ -54,7 +54,7 @@ class GameWeights:
 
     DIAGONALS = ("q11", "q12", "q22", "l11", "l12", "l22")
 
-    def validate(self, n_joints, prefix="weights"):
+    def validate(self, prefix, n_joints):
         for name in self.DIAGONALS:
             v = getattr(self, name)
             if len(v) != n_joints or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
@@ -129,7 +129,7 @@ class Nash(GameController):
         check_number(f"{prefix}.tolerance", self.tolerance, 0.0, 1e-3)
         check_number(f"{prefix}.max_iterations", self.max_iterations, 0, 10000, integer=True)
         if self.weights is not None:
-            self.weights.validate(n_joints, f"{prefix}.weights")
+            self.weights.validate(f"{prefix}.weights", n_joints)
         return self
 
     def lq_game(self, prefix="controller"):

@@ -80,7 +80,7 @@ class Hardware:
     position_noise_rad: float = 0.0
     velocity_filter_hz: float = 0.0
 
-    def validate(self, n_joints, prefix="hardware"):
+    def validate(self, prefix, n_joints):
         p = prefix
         check_range(f"{p}.control_rate_hz", self.control_rate_hz, 0.0, RATE_MAX_HZ)
         check_range(f"{p}.command_latency_s", self.command_latency_s, 0.0, 1.0)

@@ -312,12 +312,12 @@ class Twin(Diagram):
         builder.ExportInput(command.get_input_port(), "command")
         builder.ExportInput(state.get_input_port(), "arm_state")
         q = state.get_output_port()
+        measured, self._sensors = add_sensing(builder, hardware, q, n, inputs.x0[:n])
         path = add_command_path(builder, hardware, command.get_output_port(), q,
                                 inputs.true_arm, inputs.effort_limits, inputs.seed,
                                 inputs.plant_step, inputs.gripper_opening)
         force, friction = add_friction(builder, hardware, q, inputs.plant, inputs.arm,
                                        inputs.plant_step, inputs.joint_names, inputs.x0[:n])
-        measured, self._sensors = add_sensing(builder, hardware, q, n, inputs.x0[:n])
         self.logged = _export(builder, path, command.get_output_port(), q, measured, friction)
         self.has_friction = force is not None
         if force is not None:

@@ -10,14 +10,16 @@ sampled, delayed loop).
 
 from baxter_nash.analysis import games
 from baxter_nash.analysis import paper
-from baxter_nash.analysis.certificate import NashCertificate, best_response, certify_nash, cost_matrices, game_cost
+from baxter_nash.analysis.certificate import (NashCertificate, best_response, certify_nash,
+                                              cost_matrices, game_cost)
 from baxter_nash.analysis.coupled_riccati import solve_nash_care
 from baxter_nash.analysis.costs import cost_rates, running_costs
 from baxter_nash.analysis.dre import solve_nash_dre
 from baxter_nash.analysis.equilibria import find_equilibria, same_equilibrium
 from baxter_nash.analysis.error_system import alpha_matrix, error_system, integral_error_system
 from baxter_nash.analysis.lq_game import GameSpecError, IndefiniteWeightWarning, LQGame
-from baxter_nash.analysis.solution import NashDRESolution, NashSolution, NashSolveError, spectral_abscissa
+from baxter_nash.analysis.solution import (NashDRESolution, NashSolution, NashSolveError,
+                                           spectral_abscissa)
 
 __all__ = [
     "LQGame", "GameSpecError", "IndefiniteWeightWarning", "error_system",

@@ -18,7 +18,8 @@ from baxter_nash.analysis.equilibria import find_equilibria
 from baxter_nash.analysis.lq_game import LQGame
 from baxter_nash.analysis.lyapunov import lyapunov_iterations, team_start
 from baxter_nash.analysis.newton import newton
-from baxter_nash.analysis.solution import NashSolution, NashSolveError, SolverAttemptError, accept_solution
+from baxter_nash.analysis.solution import (NashSolution, NashSolveError, SolverAttemptError,
+                                           accept_solution)
 
 METHODS = ("auto", "newton", "lyapunov", "dre")
 

@@ -9,7 +9,6 @@ SIGTERM), leaving nothing behind.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import logging
 import os
 import signal
@@ -50,7 +49,7 @@ def _shorthands(args, cfg):
     nash = {k: getattr(args, k) for k in ("preset", "n_players", "horizon")
             if getattr(args, k, None) is not None}
     if nash:
-        from baxter_nash.diagrams import Nash
+        from baxter_nash.diagrams.controllers import Nash
         if not isinstance(cfg.controller, Nash):
             flags = ", ".join(f"--{'players' if k == 'n_players' else k}" for k in nash)
             raise CliError(f"{flags}: apply to the Nash controller, but the config selects "
@@ -107,7 +106,8 @@ def cmd_run(args):
 
 def _run_scenario(cfg, out, overwrite, no_replay):
     """Simulate a validated scenario and write every output of `run` into out."""
-    from baxter_nash.diagrams import build_closed_loop, run_loop
+    from baxter_nash.diagrams.loop.closed_loop import build_closed_loop
+    from baxter_nash.diagrams.run.simulate import run_loop
     from baxter_nash.diagrams.run.metrics import compute_metrics
     from baxter_nash.diagrams.run.output_dir import StagedOutput
     from baxter_nash.diagrams.run.simulate import add_ideal_run
@@ -267,7 +267,7 @@ def cmd_stability(args):
 
 
 def cmd_solve(args):
-    from baxter_nash.diagrams import Nash
+    from baxter_nash.diagrams.controllers import Nash
     from baxter_nash.diagrams.stability import solve_report as sr
     from baxter_nash.diagrams.run.departures import game_departures
 
@@ -441,7 +441,8 @@ def _on_signal(signum, frame):
 def main(argv=None):
     args = build_parser().parse_args(argv)
     from baxter_nash.analysis import GameSpecError, IndefiniteWeightWarning, NashSolveError
-    from baxter_nash.diagrams import ConfigError, PlanningError
+    from baxter_nash.diagrams.config.yaml_schema import ConfigError
+    from baxter_nash.diagrams.loop.task import PlanningError
     from baxter_nash.diagrams.run.output_dir import OutputError
     from baxter_nash.diagrams.run.simulate import SimulationError
     from baxter_nash.models import ModelFileError

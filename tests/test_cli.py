@@ -141,3 +141,28 @@ def test_bad_game_file(capsys, tmp_path):
     f.write_text("A: [[0.5]]\n")
     code, _, err = run_cli(capsys, "solve", "--game", str(f))
     one_line_error(code, err, "missing B, Q, R")
+
+
+def test_set_overrides_the_file_and_the_options_are_its_shorthands(tmp_path, capsys):
+    """--set 'YAML' (repeatable) is applied over the config, as Drake's hardware_sim does;
+    --duration and --preset give the same scenario as the --set they stand for."""
+    from baxter_nash.diagrams.scenario import dump_scenario, load_scenario
+    cfg = tmp_path / "twin.yaml"
+    cfg.write_text("controller: !Nash {preset: paper}\nhardware: {control_rate_hz: 1000.0, "
+                   "saturation: true}\nplant_config: {time_step: 0.001}\n")
+    runs = {"set": ["--set", "duration: 0.3", "--set", "controller: !Nash {preset: default}",
+                    "--set", "hardware: {saturation: false}"],
+            "shorthand": ["--duration", "0.3", "--preset", "default",
+                          "--set", "hardware: {saturation: false}"]}
+    for name, argv in runs.items():
+        code, _, err = run_cli(capsys, "run", "--config", str(cfg), *argv, "--no-replay",
+                               "--out", str(tmp_path / name))
+        assert code == 0, err
+    a, b = (load_scenario(tmp_path / n / "config.yaml") for n in runs)
+    assert dump_scenario(a) == dump_scenario(b)
+    assert a.duration == 0.3 and a.controller.preset == "default"
+    assert a.hardware.control_rate_hz == 1000.0 and not a.hardware.saturation   # merged
+    code, _, err = run_cli(capsys, "run", "--config", str(cfg), "--set", "hardware: {rate: 1}",
+                           "--out", str(tmp_path / "bad"))
+    assert code == 2 and "hardware.rate: unknown field of Hardware" in err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "bad").exists()

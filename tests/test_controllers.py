@@ -11,7 +11,8 @@ from baxter_nash import diagrams
 from baxter_nash import models
 from baxter_nash.analysis import games, integral_design
 from baxter_nash.analysis.alpha_choice import sampled_response
-from baxter_nash.diagrams import ArmDeviation, InverseDynamicsPD, Nash, NashIntegral, PDGravity, Scenario, TeamLQR
+from baxter_nash.diagrams import (ArmDeviation, InverseDynamicsPD, Nash, NashIntegral, PDGravity,
+                                  Scenario, TeamLQR)
 from baxter_nash.diagrams import cli
 from baxter_nash.diagrams.studies import compare
 from baxter_nash.diagrams.controllers import pd_gravity

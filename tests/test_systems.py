@@ -8,7 +8,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Multiplexer
 
 from baxter_nash import models
-from baxter_nash.systems import AccelerationCommand, DesiredTrajectory, NashPlayer, ScheduledNashPlayer, SmoothJointTrajectory, TrackingError
+from baxter_nash.systems import (AccelerationCommand, DesiredTrajectory, NashPlayer,
+                                 ScheduledNashPlayer, SmoothJointTrajectory, TrackingError)
 
 RNG = np.random.default_rng(11)
 

@@ -33,7 +33,8 @@ import yaml
 from baxter_nash.diagrams.config.validators import check_bool, check_integer
 from baxter_nash.diagrams.controllers import Controller, label_of
 from baxter_nash.diagrams.scenario import Scenario, load_scenario, load_scenario_text
-from baxter_nash.diagrams.config.yaml_schema import ConfigError, check_node, dump_typed, load_typed, read_text
+from baxter_nash.diagrams.config.yaml_schema import (ConfigError, check_node, dump_typed,
+                                                     load_typed, read_text)
 
 SEED_MAX = 2**31 - 1
 RUNS_MAX = 1_000_000

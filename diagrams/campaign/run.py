@@ -18,7 +18,8 @@ import warnings
 from dataclasses import dataclass
 
 from baxter_nash.diagrams.campaign.plan import CampaignPlan, dump_campaign
-from baxter_nash.diagrams.campaign.store import CampaignDirectory, ResultStore, flatten, record_session
+from baxter_nash.diagrams.campaign.store import (CampaignDirectory, ResultStore, flatten,
+                                                 record_session)
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.run.metrics import table_row
 

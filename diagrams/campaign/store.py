@@ -20,7 +20,9 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from baxter_nash.diagrams.run.output_dir import MARKER, MARKER_SCHEMA, OutputError, check_creatable, claim, is_ours, remove_created, resolve_out
+from baxter_nash.diagrams.run.output_dir import (MARKER, MARKER_SCHEMA, OutputError,
+                                                 check_creatable, claim, is_ours, remove_created,
+                                                 resolve_out)
 
 RESULTS = "results.parquet"
 SESSIONS = "sessions.json"

@@ -15,7 +15,8 @@ import numpy as np
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
-from baxter_nash.systems import AccelerationCommand, DesiredTrajectory, NashPlayer, ScheduledNashPlayer, StatePredictor, TrackingError
+from baxter_nash.systems import (AccelerationCommand, DesiredTrajectory, NashPlayer,
+                                 ScheduledNashPlayer, StatePredictor, TrackingError)
 
 from baxter_nash.diagrams.controllers.base import ControllerInputs
 

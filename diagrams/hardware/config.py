@@ -15,7 +15,6 @@ values before it), which is the sensor read of one period. Its command reaches t
 joints `command_latency_s` after the tick (`latency_samples` gives the loop's total).
 """
 
-import math
 from dataclasses import dataclass, field
 
 from baxter_nash.diagrams.config.validators import (check_bool, check_choice, check_range,

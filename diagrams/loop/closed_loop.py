@@ -19,7 +19,6 @@ import typing
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
@@ -44,7 +43,6 @@ class ClosedLoop:
 
     diagram: Diagram
     plant: MultibodyPlant
-    scene_graph: SceneGraph
     arm: ModelInstanceIndex
     controller_model: MultibodyPlant
     controller_model_with_gravity: MultibodyPlant
@@ -250,8 +248,8 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
         visualization = add_visualization(builder, parts, meshcat, desired.q)
     diagram = builder.Build()
     diagram.set_name(f"{type(scenario.controller).__name__.lower()}_pick_and_place")
-    return ClosedLoop(diagram=diagram, plant=parts.plant, scene_graph=parts.scene_graph,
-                      arm=parts.arm, controller_model=arm_models.model,
+    return ClosedLoop(diagram=diagram, plant=parts.plant, arm=parts.arm,
+                      controller_model=arm_models.model,
                       controller_model_with_gravity=arm_models.with_gravity,
                       controller=outputs, loggers=loggers, trajectory=trajectory, plan=plan,
                       scenario=scenario, x0=x0, limits=limits, hardware=hardware,

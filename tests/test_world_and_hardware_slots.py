@@ -99,3 +99,18 @@ def test_a_hardware_effect_from_outside_the_package_runs_through_the_builder(mea
     measured("|vdot_logged - vdot(1.1 tau)| / |vdot(tau) - vdot(1.1 tau)|, worst sample",
              max(worst))
     assert max(worst) < 0.05
+
+
+def test_the_twin_is_one_diagram_with_named_ports_and_the_ideal_arm_builds_nothing():
+    from baxter_nash.diagrams.hardware.twin import Twin
+    twin = diagrams.build_closed_loop(diagrams.load_scenario("scenarios/baxter_twin.yaml"),
+                                      log=False)
+    (system,) = [s for s in twin.diagram.GetSystems() if isinstance(s, Twin)]
+    inputs = {system.get_input_port(k).get_name() for k in range(system.num_input_ports())}
+    outputs = {system.get_output_port(k).get_name() for k in range(system.num_output_ports())}
+    assert inputs == {"command", "arm_state"}
+    assert {"actuation", "measured_state", "generalized_force"} <= outputs
+    ideal = diagrams.build_closed_loop(Scenario(hardware=Hardware()), log=False)
+    assert Hardware().is_ideal and ideal.hardware.twin is None
+    assert not any(isinstance(s, Twin) for s in ideal.diagram.GetSystems())
+    assert not Hardware(gravity_compensation="robot").is_ideal

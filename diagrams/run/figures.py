@@ -96,9 +96,9 @@ def make_figures(result, out_dir, ideal=None):
                                    "Players' costs on the ideal arm, cf. paper Fig. 5"))
     design = result.loop.controller.design
     if design is not None:
-        game = result.loop.controller.setup
+        setup = result.loop.controller.setup
         paths.append(_eigenvalue_figure(design.A_cl, out / "eigenvalues.png",
-                                        game is not None and game.solution.time_varying))
+                                        setup is not None and setup.solution.time_varying))
     return paths
 
 

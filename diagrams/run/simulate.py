@@ -76,8 +76,8 @@ class SimulationResult:
 
     @property
     def n_players(self):
-        game = self.loop.controller.setup
-        return game.lq_game.N if game is not None else 0
+        setup = self.loop.controller.setup
+        return setup.lq_game.N if setup is not None else 0
 
     def timeseries(self):
         """Every logged array by name (README lists them); on the twin also what the
@@ -200,9 +200,9 @@ def run_loop(loop: ClosedLoop, progress=None):
     result = SimulationResult(scenario=loop.scenario, t=t, q=state[:, :n], v=state[:, n:],
                               q_des=desired[:, :n], v_des=desired[:, n:], series=data,
                               status=status, wall_time_s=wall, loop=loop)
-    game = loop.controller.setup
-    if game is not None and len(t) >= 3:
-        result.J = running_costs(t, game.lq_game.Q, game.lq_game.R, data["e"], result.u)
+    setup = loop.controller.setup
+    if setup is not None and len(t) >= 3:
+        result.J = running_costs(t, setup.lq_game.Q, setup.lq_game.R, data["e"], result.u)
     return result
 
 

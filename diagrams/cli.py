@@ -54,8 +54,7 @@ def _shorthands(args, cfg):
             flags = ", ".join(f"--{'players' if k == 'n_players' else k}" for k in nash)
             raise CliError(f"{flags}: apply to the Nash controller, but the config selects "
                            f"!{type(cfg.controller).__name__}")
-        fields = ", ".join(f"{k}: {v!r}" if isinstance(v, int) else f"{k}: {v}"
-                           for k, v in nash.items())
+        fields = ", ".join(f"{k}: {v}" for k, v in nash.items())
         text.append(f"controller: !Nash {{{fields}}}")
     return text
 

@@ -126,7 +126,8 @@ class Scenario:
         from outside the package is recorded by its tag and fields."""
         from pydrake.common.yaml import yaml_load
         outside = _outside_slots(self)
-        inside = dataclasses.replace(self, **{k: type(getattr(Scenario(), k))() for k in outside})
+        defaults = {"controller": Nash(), "world": Welded()}
+        inside = dataclasses.replace(self, **{k: defaults[k] for k in outside})
         d = yaml_load(data=dump_typed(inside))
         for k, v in outside.items():
             d[k] = {"_tag": f"!{type(v).__name__}",

@@ -46,7 +46,7 @@ class ActuatorGain(Hardware):
         return False
 
     def add_to(self, builder, inputs):
-        n = inputs.twin.effort_limits.size
+        n = inputs.effort_limits.size
         gained = builder.AddNamedSystem("actuator_gain", Gain(self.gain, n))
         return HardwarePorts(command=gained.get_input_port(), actuation=gained.get_output_port(),
                              measured=inputs.state, logs={"tau_applied": gained.get_output_port()})

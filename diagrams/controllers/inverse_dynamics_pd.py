@@ -59,7 +59,7 @@ class InverseDynamicsPD:
         builder.Connect(inputs.state, idc.get_input_port_estimated_state())
         return ControllerOutputs(torque=idc.get_output_port_control(),
                                  includes_gravity=not inputs.gravity_by_hardware,
-                                 design=pd_design(kp, kd))
+                                 design=self.design(inputs.model, inputs.duration))
 
     def design(self, model, duration):
         """e1'' = -(kp e1 + kd e1'): the computed-torque PD's design (model-free)."""

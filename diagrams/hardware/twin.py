@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common import RandomDistribution
-from pydrake.systems.framework import OutputPort
+from pydrake.systems.framework import InputPort, OutputPort
 from pydrake.systems.primitives import (Adder, Demultiplexer, DiscreteDerivative,
                                         DiscreteTimeDelay, FirstOrderLowPassFilter, Gain,
                                         LinearSystem, MatrixGain, Multiplexer, RandomSource,
@@ -282,9 +282,9 @@ def add_sensing(builder, hardware, state, n, q0):
 
 
 @dataclass
-class TwinInputs:
-    """What the twin needs of the loop: the arm it sits on (the world's plant and arm
-    instance, the true arm's deviation), its limits and rest state, and the seed."""
+class HardwareInputs:
+    """What the hardware slot needs of the loop: the arm it sits on (the world's plant and
+    arm instance, the true arm's deviation), its limits and rest state, and the seed."""
 
     plant: typing.Any                # the world's MultibodyPlant
     arm: typing.Any                  # the arm's ModelInstanceIndex
@@ -296,6 +296,11 @@ class TwinInputs:
     joint_names: tuple
     gripper_opening: typing.Optional[float] = None
 
+    @property
+    def state(self):
+        """The arm's [q; v] output port on the world's plant."""
+        return self.plant.get_state_output_port(self.arm)
+
 
 class Twin(Diagram):
     """The hardware slot's effects between the controller and the arm, one Drake Diagram
@@ -303,7 +308,7 @@ class Twin(Diagram):
     sensors' memories as if the arm had rested at x0; `logged` maps the log names of the
     stages that exist to their output ports."""
 
-    def __init__(self, hardware, inputs: TwinInputs):
+    def __init__(self, hardware, inputs: HardwareInputs):
         Diagram.__init__(self)
         n = inputs.effort_limits.size
         builder = DiagramBuilder()
@@ -336,28 +341,19 @@ def _export(builder, path, command, state, measured, friction):
     returns {log name: output port name} of the stages."""
     builder.ExportOutput(path.applied, "actuation")
     builder.ExportOutput(measured, "measured_state")
+    for name, port, before in (("command_held", path.held, command),
+                               ("command_demanded", path.demanded, path.held)):
+        if port is not before:
+            builder.ExportOutput(port, name)
     stages = (("measured_state", "measured_state", measured, state),
               ("tau_held", "command_held", path.held, command),
               ("tau_demanded", "command_demanded", path.demanded, path.held),
               ("tau_applied", "actuation", path.applied, path.demanded))
-    logged = {}
-    for log, name, port, same in stages:
-        if port is not same:
-            if name not in ("actuation", "measured_state"):
-                builder.ExportOutput(port, name)
-            logged[log] = name
+    logged = {log: name for log, name, port, before in stages if port is not before}
     if friction is not None:
         builder.ExportOutput(friction, "friction_torque")
         logged["tau_friction"] = "friction_torque"
     return logged
-
-
-@dataclass
-class HardwareInputs:
-    """The loop's side of the hardware slot: the arm's state port and the twin's needs."""
-
-    state: OutputPort
-    twin: TwinInputs
 
 
 @dataclass
@@ -366,7 +362,7 @@ class HardwarePorts:
     (None: straight to the arm), the actuation for the arm (None: the command itself), the
     state the controller measures, the ports to log, and the twin (None on the ideal arm)."""
 
-    command: typing.Any
+    command: typing.Optional[InputPort]
     actuation: typing.Optional[OutputPort]
     measured: OutputPort
     logs: dict
@@ -385,11 +381,11 @@ class HardwarePorts:
 def add_twin(builder, hardware, inputs: HardwareInputs):
     """The Twin of `hardware`, its arm_state fed and its friction on the plant; the loop
     connects the controller's command to HardwarePorts.command."""
-    twin = builder.AddSystem(Twin(hardware, inputs.twin))
+    twin = builder.AddSystem(Twin(hardware, inputs))
     builder.Connect(inputs.state, twin.GetInputPort("arm_state"))
     if twin.has_friction:
         builder.Connect(twin.GetOutputPort("generalized_force"),
-                        inputs.twin.plant.get_applied_generalized_force_input_port())
+                        inputs.plant.get_applied_generalized_force_input_port())
     logs = {log: twin.GetOutputPort(name) for log, name in twin.logged.items()}
     return HardwarePorts(command=twin.GetInputPort("command"),
                          actuation=twin.GetOutputPort("actuation"),

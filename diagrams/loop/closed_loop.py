@@ -30,7 +30,7 @@ from baxter_nash.systems import DesiredTrajectory, SmoothJointTrajectory
 from baxter_nash.diagrams.arm import arm_plant
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.controllers import ControllerInputs, ControllerOutputs
-from baxter_nash.diagrams.hardware.twin import HardwareInputs, HardwarePorts, TwinInputs
+from baxter_nash.diagrams.hardware.twin import HardwareInputs, HardwarePorts
 from baxter_nash.diagrams.loop.replay import Visualization, add_visualization
 from baxter_nash.diagrams.loop.task import Plan, plan_pick_and_place
 from baxter_nash.diagrams.scenario import Scenario
@@ -54,7 +54,7 @@ class ClosedLoop:
     x0: np.ndarray
     limits: dict                     # the simulated arm's, models.arm_limits
     hardware: HardwarePorts
-    world: WorldParts
+    world_parts: WorldParts          # what scenario.world added: plant, arm, scene, gripper
     visualization: typing.Optional[Visualization] = None   # when recording a replay
 
     @property
@@ -68,7 +68,7 @@ class ClosedLoop:
         x0 = self.x0 if x0 is None else x0
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         self.plant.SetPositionsAndVelocities(plant_context, self.arm, x0)
-        self.scenario.world.set_initial_state(self.world, plant_context)
+        self.scenario.world.set_initial_state(self.world_parts, plant_context)
         self.hardware.set_rest_state(context, x0)
 
 
@@ -187,13 +187,11 @@ def _add_loggers(builder, period, ports):
 
 
 def _add_hardware(builder, scenario, parts, limits, x0):
-    state = parts.plant.get_state_output_port(parts.arm)
-    twin = TwinInputs(plant=parts.plant, arm=parts.arm, true_arm=scenario.plant,
-                      effort_limits=limits["effort"], x0=x0, seed=scenario.seed,
-                      plant_step=scenario.plant_config.time_step,
-                      joint_names=models.ARM.short_names,
-                      gripper_opening=scenario.world.gripper_opening)
-    return scenario.hardware.add_to(builder, HardwareInputs(state, twin))
+    return scenario.hardware.add_to(builder, HardwareInputs(
+        plant=parts.plant, arm=parts.arm, true_arm=scenario.plant,
+        effort_limits=limits["effort"], x0=x0, seed=scenario.seed,
+        plant_step=scenario.plant_config.time_step, joint_names=models.ARM.short_names,
+        gripper_opening=scenario.world.gripper_opening))
 
 
 def _actuate(builder, hardware, command, parts):
@@ -253,4 +251,4 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
                       controller_model_with_gravity=arm_models.with_gravity,
                       controller=outputs, loggers=loggers, trajectory=trajectory, plan=plan,
                       scenario=scenario, x0=x0, limits=limits, hardware=hardware,
-                      visualization=visualization, world=parts)
+                      visualization=visualization, world_parts=parts)

@@ -99,7 +99,7 @@ def finish_replay(loop, result, path):
     """Record the block's motion, stop recording and write the static HTML to `path`."""
     meshcat = loop.visualization.meshcat
     plan = loop.plan
-    if loop.world.gripper is None:       # the welded world: move the block's picture
+    if loop.world_parts.gripper is None:       # the welded world: move the block's picture
         _script_block(meshcat, loop, result, plan)
     meshcat.StopRecording()
     meshcat.PublishRecording()

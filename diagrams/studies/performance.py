@@ -9,7 +9,6 @@ period). On the twin's 1 kHz loop the reference samples the same controller with
 ZeroOrderHold into the same discrete plant, without the twin's other effects.
 """
 
-import dataclasses
 import statistics
 import subprocess
 import sys
@@ -28,7 +27,7 @@ from baxter_nash.diagrams.loop.closed_loop import build_closed_loop, initial_sta
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.simulate import RunStatus, limits_monitor, make_simulator
 from baxter_nash.diagrams.arm import arm_plant
-from baxter_nash.diagrams.world.welded import Welded, add_welded_world
+from baxter_nash.diagrams.world.welded import add_welded_world
 
 
 @dataclass
@@ -85,7 +84,7 @@ def cpp_loop(scenario, log=True):
     from C++ primitives, held by a ZeroOrderHold."""
     plan = scenario_plan(scenario)
     builder = DiagramBuilder()
-    world = add_welded_world(builder, dataclasses.replace(scenario, world=Welded()))
+    world = add_welded_world(builder, scenario)
     plant, n = world.plant, world.plant.num_velocities(world.arm)
     model, _ = arm_plant(scenario.controller_model, scenario.seed)
     SharedPointerSystem.AddToBuilder(builder, model)     # the controllers keep a reference

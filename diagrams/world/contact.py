@@ -20,8 +20,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.controllers import PidController
 from pydrake.systems.framework import OutputPort
-from pydrake.systems.primitives import (Adder, Saturation, SharedPointerSystem,
-                                        TrajectorySource)
+from pydrake.systems.primitives import Adder, Saturation, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from baxter_nash import models
@@ -32,7 +31,7 @@ from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, add_arm
 from baxter_nash.diagrams.config.validators import check_bool, check_number
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.world.parts import WorldParts
-from baxter_nash.diagrams.world.welded import Welded, default_plant_config
+from baxter_nash.diagrams.world.welded import Welded
 
 FINGER_KP, FINGER_KD = 2000.0, 4.0     # N/m, N s/m: the fingers' position loop
 OPEN = 0.04                            # m, each finger's half-opening when open
@@ -119,11 +118,11 @@ def add_gripper_driver(builder, world, plan, force):
 
 def add_known_payload(builder, command, state, model, plan):
     """command + the block's weight on the controller's model, from the lift to the
-    place (the controller knows the block once it has it)."""
+    place (the controller knows the block once it has it). `model` must outlive the
+    diagram: the loop's controller models are owned by it."""
     payload = builder.AddNamedSystem("known_payload", KnownPayload(
         model, models.ARM.gripper_frame, [0.0, 0.0, plan.tcp_offset], scene.BLOCK_MASS,
         plan.grasp_end, plan.release_time))
-    SharedPointerSystem.AddToBuilder(builder, model)     # KnownPayload keeps a reference
     builder.Connect(state, payload.state)
     total = builder.AddNamedSystem("command_with_payload", Adder(2, command.size()))
     builder.Connect(command, total.get_input_port(0))
@@ -261,11 +260,10 @@ class Contact:
     def welded_counterpart(self, scenario):
         """The welded world whose arm carries the gripper as one rigid body (fingers on
         the block, as the controller's model has it), continuous, without hardware."""
-        from baxter_nash.diagrams.hardware import Hardware
-        return dataclasses.replace(
-            scenario, world=Welded(), hardware=Hardware(), plant_config=default_plant_config(),
-            plant=dataclasses.replace(scenario.plant, with_gripper=True),
-            controller_model=dataclasses.replace(scenario.controller_model, with_gripper=True))
+        welded = Welded()
+        return welded.welded_counterpart(dataclasses.replace(
+            scenario, world=welded, plant=dataclasses.replace(scenario.plant, with_gripper=True),
+            controller_model=dataclasses.replace(scenario.controller_model, with_gripper=True)))
 
     def ideal_plant_config(self, scenario):
         """The contact world keeps its discrete plant, which its contact needs."""

@@ -11,6 +11,7 @@ from pydrake.multibody.tree import BodyIndex
 
 from baxter_nash import models
 from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, add_arm
+from baxter_nash.diagrams.hardware import Hardware
 from baxter_nash.diagrams.world.parts import WorldParts
 
 
@@ -73,7 +74,6 @@ class Welded:
 
     def welded_counterpart(self, scenario):
         """The scenario on a continuous plant, without hardware: linearisable."""
-        from baxter_nash.diagrams.hardware import Hardware
         return dataclasses.replace(scenario, hardware=Hardware(),
                                    plant_config=default_plant_config())
 

@@ -1,6 +1,7 @@
 # The experimental twin of Baxter's left arm: every effect of the hardware slot on, at
 # the levels the README documents (published figures where they exist, assumptions
-# otherwise, each with its sensitivity). Run: baxter-nash run --config scenarios/baxter_twin.yaml
+# otherwise, each with its sensitivity).
+# Run: baxter-nash run --config scenarios/baxter_twin.yaml --out outputs/baxter_twin
 controller: !Nash {preset: paper}
 hardware:
   # Torque interface (Rethink SDK): 1 kHz torque loop, 3.6 ms command chain

@@ -1,7 +1,8 @@
 # The pick-and-place with contact on the experimental twin (README, "The main job"):
 # the stiff NashIntegral of the comparison, the only controller here that tracks within
 # Baxter's 0.5 deg on the twin; the paper's Nash law on this scenario closes the fingers
-# beside the block. Run: baxter-nash run --config scenarios/pick_and_place_twin.yaml
+# beside the block.
+# Run: baxter-nash run --config scenarios/pick_and_place_twin.yaml --out outputs/pick_and_place_twin
 controller: !NashIntegral
   game: {preset: paper}
   cancel_damping: false       # W2 damps itself within 0.86 ms, faster than the SEA lag

@@ -93,7 +93,7 @@ def _input_weights(R, Bs):
     N = len(Bs)
     if (not isinstance(R, (list, tuple)) or len(R) != N
             or any(not isinstance(r, (list, tuple)) or len(r) != N for r in R)):
-        raise GameSpecError(f"R: expected an {N} x {N} nested list, R[i][j] being "
+        raise GameSpecError(f"R: expected a nested list of {N} x {N} entries, R[i][j] being "
                             "player i's weight on u_j")
     Rs = []
     for i in range(N):

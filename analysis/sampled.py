@@ -168,3 +168,75 @@ def continuous_delay_margin(A, B, K, w_min=1e-3, w_max=1e3, n_grid=4000):
             mu = mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
             best = min(best, float(np.mod(np.angle(-mu), 2 * np.pi) / w))
     return best
+
+
+def lifted_delay_loop(F, G, H, m):
+    """The map of z_k = [x_k; b_1; ...; b_m] for x_(k+1) = F x_k + G b_m, b_1' = H x_k,
+    b_(j+1)' = b_j: a loop x_(k+1) = F x_k + G H x_(k-m) whose feedback H x is m periods
+    late (sparse; m = 0: F + G H). sampled_delayed_loop is the case F = Phi, G = Gamma,
+    H = -K."""
+    n, p = G.shape
+    if m == 0:
+        return sp.csr_matrix(F + G @ H)
+    size = n + m * p
+    Z = sp.lil_matrix((size, size))
+    Z[:n, :n] = F
+    Z[:n, n + (m - 1) * p:] = G
+    Z[n:n + p, :n] = H
+    for j in range(m - 1):
+        Z[n + (j + 1) * p:n + (j + 2) * p, n + j * p:n + (j + 1) * p] = np.eye(p)
+    return Z.tocsr()
+
+
+def _loop_gain_moduli(F, G, H, theta):
+    z = np.exp(1j * theta)
+    mu = np.linalg.eigvals(H @ np.linalg.solve(z * np.eye(F.shape[0]) - F, G))
+    return mu, np.sort(np.abs(mu))
+
+
+def delay_margin_periods(F, G, H, n_grid=6000, theta_min=1e-6):
+    """The delay, in (real) periods, at which the loop x_(k+1) = F x_k + G H x_(k-m)
+    first has a root on the unit circle, by frequency sweeping: on z = exp(j theta) the
+    characteristic equation det(z I - F) det(I - z^-m L(z)) = 0, L = H (zI - F)^-1 G,
+    needs an eigenvalue mu of L with |mu| = 1 and m theta = arg(mu) (mod 2 pi). Every
+    crossing of |mu| = 1 on a log grid of theta in (0, pi] is refined by bisection.
+    (inf: no crossing, stable for every delay.) Requires F + G H Schur stable; the
+    largest stable whole delay is ceil(m) - 1 (largest_stable_delay_of checks it)."""
+    grid = np.concatenate([np.geomspace(theta_min, 0.1, n_grid // 2),
+                           np.linspace(0.1, np.pi, n_grid // 2)[1:]])
+    moduli = np.array([_loop_gain_moduli(F, G, H, t)[1] for t in grid]) - 1.0
+    best, at = np.inf, None
+    for k in range(moduli.shape[1]):
+        for i in np.nonzero(np.sign(moduli[:-1, k]) * np.sign(moduli[1:, k]) < 0)[0]:
+            lo, hi = grid[i], grid[i + 1]
+            s_lo = np.sign(moduli[i, k])
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                s = np.sign(_loop_gain_moduli(F, G, H, mid)[1][k] - 1.0)
+                lo, hi = (mid, hi) if s == s_lo else (lo, mid)
+            theta = 0.5 * (lo + hi)
+            mu, _ = _loop_gain_moduli(F, G, H, theta)
+            mu = mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
+            m = float(np.mod(np.angle(mu), 2 * np.pi) / theta)
+            if m < best:
+                best, at = m, theta
+    return best, at
+
+
+def largest_stable_delay_of(F, G, H, max_steps=100000):
+    """(m, spectral radius at m, at m + 1, crossing frequency theta in rad per period):
+    the largest whole delay m of the loop of `lifted_delay_loop` that keeps it stable
+    (None when m = 0 is not), by frequency sweeping (delay_margin_periods), its
+    neighbours' radii from the lifted map where that is small enough to be exact
+    (None where it is not)."""
+    if spectral_radius(sp.csr_matrix(F + G @ H)) >= 1.0:
+        return None, None, None, None
+    m_real, theta = delay_margin_periods(F, G, H)
+    if not np.isfinite(m_real) or m_real > max_steps:
+        return np.inf, None, None, None
+    m = int(np.ceil(m_real)) - 1
+
+    def rho(k):
+        size = F.shape[0] + k * G.shape[1]
+        return spectral_radius(lifted_delay_loop(F, G, H, k)) if size <= 700 else None
+    return m, rho(m), rho(m + 1), theta

@@ -1,9 +1,10 @@
-"""baxter-nash: the command line (run, stability, solve, compare, campaign, info).
+"""baxter-nash: the command line (run, stability, solve, compare, campaign, info, schema).
 
 Exit status: 0 done; 2 bad input (one line on stderr naming the option, field or file,
 before any work starts); 3 the work ran but its result is not fine (a run that left the
 joint limits or diverged, a failed Nash certificate); 130 interrupted (SIGINT or
-SIGTERM), leaving nothing behind.
+SIGTERM), leaving nothing behind; 141 the output pipe closed early (`| head`): the work
+stops as if interrupted, quietly.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import time
 import warnings
 
 EXIT_OK, EXIT_USAGE, EXIT_NOT_FINE, EXIT_INTERRUPTED = 0, 2, 3, 130
+EXIT_BROKEN_PIPE = 141          # 128 + SIGPIPE, as a tool the signal ends
 
 
 class CliError(Exception):
@@ -69,6 +71,40 @@ def _scenario(args):
     return apply_overrides(cfg, _shorthands(args, cfg))
 
 
+def _config_name(path, default="default"):
+    """The name a config's outputs are filed under: its file name without .yaml."""
+    if not path:
+        return default
+    name = os.path.basename(str(path))
+    for ext in (".yaml", ".yml"):
+        if name.endswith(ext):
+            return name[:-len(ext)] or default
+    return name or default
+
+
+def _default_out(out, name):
+    """--out as given (an empty one is refused later, naming it), else outputs/NAME."""
+    return f"outputs/{name}" if out is None else out
+
+
+def _count(n, noun):
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def _check_positive(option, value):
+    if value is not None and not (value > 0 and value < float("inf")):
+        raise CliError(f"{option}: {value} is not a positive duration in s; give e.g. "
+                       f"{option} 60")
+
+
+def label_of_config(cfg):
+    """The controller and the system it runs on, e.g. "Nash on the twin (the arm differs
+    from the controller's model)"."""
+    from baxter_nash.diagrams.controllers import label_of
+    model = "" if cfg.exact_model else " (the arm differs from the controller's model)"
+    return f"{label_of(cfg.controller)} on {cfg.hardware.name}{model}"
+
+
 def _progress(stream=None):
     """Progress on stdout: redrawn in place on a terminal, plain lines in a pipe or log."""
     stream = stream or sys.stdout
@@ -100,7 +136,8 @@ def _quiet_drake():
 
 
 def cmd_run(args):
-    return _run_scenario(_scenario(args), args.out, args.overwrite, args.no_replay)
+    out = _default_out(args.out, _config_name(args.config))
+    return _run_scenario(_scenario(args), out, args.overwrite, args.no_replay)
 
 
 def _run_scenario(cfg, out, overwrite, no_replay):
@@ -117,10 +154,7 @@ def _run_scenario(cfg, out, overwrite, no_replay):
         if not no_replay:
             from baxter_nash.diagrams.loop import replay
             meshcat = replay.start_meshcat()
-        from baxter_nash.diagrams.controllers import label_of
-        model = "" if cfg.exact_model else " (the arm differs from the controller's model)"
-        print(f"baxter-nash run: {label_of(cfg.controller)} on {cfg.hardware.name}{model}, "
-              f"{cfg.duration} s", flush=True)
+        print(f"baxter-nash run: {label_of_config(cfg)}, {cfg.duration} s", flush=True)
         loop = build_closed_loop(cfg, meshcat=meshcat)
         result = run_loop(loop, progress=_progress())
         result.metrics = compute_metrics(result)
@@ -132,19 +166,31 @@ def _run_scenario(cfg, out, overwrite, no_replay):
     m = result.metrics
     print(f"wrote {staged.target}: metrics.json, timeseries.npz, figures/"
           + ("" if no_replay else ", replay.html"))
-    costs = ""
+    _print_kept(staged.target, staged.kept)
+    print(f"  {cfg.hardware.name}: final error {m['final_error_max_rad']:.2e} rad, peak torque "
+          f"{100 * m['peak_torque_fraction_of_limit']:.0f} % of its limit, real-time factor "
+          f"{m['real_time_factor']:.1f}")
     if m["cost_final"] is not None:
-        costs = ", costs " + ", ".join(f"J{i + 1} = {a:.6g} (optimum {b:.6g})" for i, (a, b) in
-                                       enumerate(zip(m["cost_final"], m["cost_predicted_optimum"])))
-    print(f"  final error {m['final_error_max_rad']:.2e} rad, peak torque "
-          f"{100 * m['peak_torque_fraction_of_limit']:.0f} % of its limit{costs}, real-time "
-          f"factor {m['real_time_factor']:.1f}")
+        print("  costs J_i over the run beside the optimum of the regulation problem from e0 "
+              "(1/2 e0' P_i e0, no desired motion): " + ", ".join(
+                  f"J{i + 1} = {a:.6g} ({b:.6g})"
+                  for i, (a, b) in enumerate(zip(m["cost_final"], m["cost_predicted_optimum"]))))
+    if "block" in m:
+        from baxter_nash.diagrams.world.contact import task_summary
+        print(f"  task: {task_summary(m['block'])}")
     if not result.status.ok:
         s = result.status
         print(f"baxter-nash run: {s.status} at t = {s.time_s:.3f} s: {s.detail} (the outputs "
-              "cover the run up to then)", file=sys.stderr)
+              "cover the run up to then)" if s.status != "task_failed" else
+              f"baxter-nash run: task_failed: {s.detail}", file=sys.stderr)
         return EXIT_NOT_FINE
     return EXIT_OK
+
+
+def _print_kept(target, kept):
+    if kept:
+        shown = ", ".join(kept[:4]) + (f" and {len(kept) - 4} more" if len(kept) > 4 else "")
+        print(f"  kept your files in {target} (not written by baxter-nash): {shown}")
 
 
 def _campaign_progress(stream=None):
@@ -195,19 +241,20 @@ def _campaign_one_run(plan, args):
                       for k, v in run.values.items())
     print(f"baxter-nash campaign: run {run.index} of {plan.size}: {run.label}"
           f"{', ' + shown if shown else ''}", flush=True)
-    out = f"outputs/campaign-run-{run.index}" if args.out is None else args.out
+    out = f"outputs/{_config_name(args.file)}-run-{run.index}" if args.out is None else args.out
     return _run_scenario(run.scenario, out, args.overwrite, args.no_replay)
 
 
 def _campaign_interrupted(exc, plan, out):
     from baxter_nash.diagrams.campaign.store import read_results
     try:
-        saved = len(read_results(out))
+        saved = len(read_results(out)) if os.path.isdir(out) else 0
     except Exception:
         saved = 0
     name = exc.args[0] if isinstance(exc, Interrupted) else "SIGINT"
-    print(f"\nbaxter-nash campaign: interrupted ({name}); {saved} of {plan.size} runs are "
-          f"saved in {out}; continue with --resume", file=sys.stderr)
+    where = (f"{saved} of {plan.size} runs are saved in {out}; continue with --resume" if saved
+             else "no run had finished; nothing was written")
+    print(f"\nbaxter-nash campaign: interrupted ({name}); {where}", file=sys.stderr)
     return EXIT_INTERRUPTED
 
 
@@ -233,15 +280,20 @@ def cmd_campaign(args):
     from baxter_nash.diagrams.campaign.summary import write_summary
 
     _check_campaign_options(args)
+    from baxter_nash.diagrams.campaign.run import check_cluster_options
+    check_cluster_options(args.workers, args.scheduler)
+    print(f"baxter-nash campaign: reading {args.file} and checking every run's scenario",
+          flush=True)
     plan = load_campaign(args.file)
     if args.run is not None:
         return _campaign_one_run(plan, args)
-    out = "outputs/campaign" if args.out is None else args.out
+    out = f"outputs/{_config_name(args.file)}" if args.out is None else args.out
     where = f"the cluster at {args.scheduler}" if args.scheduler else \
         f"{args.workers or os.cpu_count()} local workers"
-    points = f"{len(plan.points)} grid point{'s' if len(plan.points) != 1 else ''}"
-    print(f"baxter-nash campaign: {plan.size} runs ({len(plan.controllers)} controllers, "
-          f"{points}, {plan.campaign.samples} samples) on {where}", flush=True)
+    points = _count(len(plan.points), "grid point")
+    controllers = _count(len(plan.controllers), "controller")
+    print(f"baxter-nash campaign: {_count(plan.size, 'run')} ({controllers}, "
+          f"{points}, {_count(plan.campaign.samples, 'sample')}) on {where}", flush=True)
     try:
         result = run_campaign(plan, out, args.resume, args.overwrite, args.workers,
                               args.scheduler, progress=_campaign_progress())
@@ -253,11 +305,16 @@ def cmd_campaign(args):
 
 def cmd_stability(args):
     from baxter_nash.diagrams.run.output_dir import StagedOutput
-    from baxter_nash.diagrams.stability.report import format_report, stability_report, write_report
+    from baxter_nash.diagrams.stability.report import (SCHEMA, format_report, stability_report,
+                                                       write_report)
 
     cfg = _scenario(args)
-    with StagedOutput(args.out, args.overwrite, kind="file") as staged:
-        report = stability_report(cfg, margins=not args.no_margins)
+    out = _default_out(args.out, f"{_config_name(args.config)}-stability.json")
+    _check_positive("--check-delay", args.check_delay)
+    with StagedOutput(out, args.overwrite, kind="file", schema=SCHEMA.rsplit("/", 1)[0]) as staged:
+        print(f"baxter-nash stability: {label_of_config(cfg)}", flush=True)
+        report = stability_report(cfg, margins=not args.no_margins, check_delay_s=args.check_delay,
+                                  progress=lambda text: print(f"  {text}", flush=True))
         print(format_report(report))
         write_report(report, staged.stage)
         staged.commit()
@@ -287,16 +344,21 @@ def cmd_compare(args):
     from baxter_nash.diagrams.run.output_dir import StagedOutput
 
     cmp = compare.load_comparison(args.config)
-    with StagedOutput(args.out, args.overwrite) as staged:
-        worlds = "ideal arm" if cmp.base.hardware.is_ideal else "ideal arm and twin"
-        print(f"baxter-nash compare: {len(cmp.controllers)} controllers on the {worlds}",
+    out = _default_out(args.out, _config_name(args.config))
+    with StagedOutput(out, args.overwrite) as staged:
+        from baxter_nash.diagrams.studies.compare_figures import WORLD_TITLES
+        worlds = "; ".join(WORLD_TITLES[w] for w, _ in compare.worlds_of(cmp))
+        count = len(cmp.controllers)
+        print(f"baxter-nash compare: {count} controller{'s' if count != 1 else ''} on {worlds}",
               flush=True)
         rows, runs = compare.run_comparison(cmp, progress=lambda r: print(
-            f"  {r['controller']} ({r['world']}): RMS {r['tracking_error_rms_rad'] or float('nan'):.3g} "
-            f"rad, final {r['final_error_max_rad']:.3g} rad", flush=True))
+            f"  {r['controller']} ({r['world']}): RMS after settling "
+            f"{r['tracking_error_rms_after_settling_max_rad'] or float('nan'):.3g} rad, final "
+            f"{r['final_error_max_rad']:.3g} rad", flush=True))
         margins = None
         if not args.no_margins:
-            print("  margins (model errors, delay) of each design on the ideal arm", flush=True)
+            print("  margins of each design (model errors on the ideal arm, delay of the "
+                  "design model)", flush=True)
             margins = {name: compare.margins_of(c, cmp.base)
                        for name, c in zip(cmp.names(), cmp.controllers)}
         compare.write_outputs(cmp, rows, runs, staged.stage, margins)
@@ -304,7 +366,15 @@ def cmd_compare(args):
     print(compare.markdown(rows))
     if margins:
         print(compare.margins_markdown(margins))
-    print(f"wrote {staged.target}: comparison.csv, comparison.md, figures/")
+    print(f"wrote {staged.target}: comparison.csv, comparison.md, config.yaml"
+          + (", margins.json" if margins else "") + ", figures/")
+    _print_kept(staged.target, staged.kept)
+    return EXIT_OK
+
+
+def cmd_schema(args):
+    from baxter_nash.diagrams.scenario import schema_reference
+    sys.stdout.write(schema_reference())
     return EXIT_OK
 
 
@@ -317,12 +387,14 @@ def cmd_info(args):
     plant.Finalize()
     lim = models.arm_limits(plant, arm)
     print(f"Baxter left arm: {plant.num_positions()} joints, {plant.num_actuators()} actuators")
-    print(f"{'joint':>6} {'name':>8} {'lower':>9} {'upper':>9} {'v max':>6} {'effort':>7} "
-          f"{'damping':>8}")
+    print(f"{'joint':>6} {'name':>8} {'lower':>9} {'upper':>9} {'v max':>7} {'effort':>7} "
+          f"{'damping':>9}")
+    print(f"{'':>6} {'':>8} {'[rad]':>9} {'[rad]':>9} {'[rad/s]':>7} {'[N m]':>7} "
+          f"{'[N m s]':>9}")
     for k, name in enumerate(models.ARM.joint_names):
         print(f"{models.ARM.short_names[k]:>6} {name:>8} {lim['lower'][k]:>9.4f} "
-              f"{lim['upper'][k]:>9.4f} {lim['velocity'][k]:>6.2f} {lim['effort'][k]:>7.1f} "
-              f"{lim['damping'][k]:>8.2f}")
+              f"{lim['upper'][k]:>9.4f} {lim['velocity'][k]:>7.2f} {lim['effort'][k]:>7.1f} "
+              f"{lim['damping'][k]:>9.2f}")
     ctx = plant.CreateDefaultContext()
     for i in plant.GetBodyIndices(arm):
         b = plant.get_body(i)
@@ -349,8 +421,8 @@ def _scenario_options(p):
                    help="Nash gains: constant (coupled AREs) or K_i(t) (coupled DREs)")
 
 
-def _output_options(p, default, kind="directory"):
-    p.add_argument("--out", default=default, help=f"output {kind}")
+def _output_options(p, default, what=None, kind="directory"):
+    p.add_argument("--out", default=default, help=f"output {what or kind}")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an earlier baxter-nash output in --out" if kind == "directory"
                    else "replace an existing report")
@@ -359,7 +431,8 @@ def _output_options(p, default, kind="directory"):
 def _add_run(sub):
     p = sub.add_parser("run", help="simulate the pick-and-place and write every output")
     _scenario_options(p)
-    _output_options(p, "outputs/pick_and_place")
+    _output_options(p, None, "directory (default outputs/<config name>, e.g. "
+                          "outputs/pick_and_place; outputs/default without --config)")
     p.add_argument("--no-replay", action="store_true", help="skip the Meshcat replay")
     p.set_defaults(func=cmd_run)
 
@@ -367,8 +440,12 @@ def _add_run(sub):
 def _add_stability(sub):
     p = sub.add_parser("stability", help="linearised and Lyapunov stability report")
     _scenario_options(p)
-    _output_options(p, "stability.json", kind="file (JSON report)")
+    _output_options(p, None, "file, a JSON report (default outputs/<config "
+                          "name>-stability.json)", kind="file")
     p.add_argument("--no-margins", action="store_true", help="skip the model-error margins")
+    p.add_argument("--check-delay", type=float, metavar="SECONDS",
+                   help="on the twin, also simulate its loop this long at 0.9 and 1.1 times "
+                        "the reported delay margin")
     p.set_defaults(func=cmd_stability)
 
 
@@ -393,7 +470,7 @@ def _add_compare(sub):
                                        "(ideal arm, and the twin when the base has hardware effects)")
     p.add_argument("--config", default="scenarios/compare.yaml",
                    help="comparison YAML: base: (a scenario), controllers: [...], labels: [...]")
-    _output_options(p, "outputs/compare")
+    _output_options(p, None, "directory (default outputs/<config name>)")
     p.add_argument("--no-margins", action="store_true",
                    help="skip the model-error and delay margins")
     p.set_defaults(func=cmd_compare)
@@ -403,8 +480,8 @@ def _add_campaign(sub):
     p = sub.add_parser("campaign", help="thousands of perturbed runs on Dask (a local "
                                         "cluster by default)")
     p.add_argument("file", help="campaign YAML: base, controllers, vary, samples, seed")
-    p.add_argument("--out", help="output directory (default outputs/campaign; with --run "
-                                 "outputs/campaign-run-INDEX)")
+    p.add_argument("--out", help="output directory (default outputs/<file name>; with --run "
+                                 "outputs/<file name>-run-INDEX)")
     p.add_argument("--workers", type=int, metavar="N",
                    help="local worker processes (default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -430,6 +507,9 @@ def build_parser():
         add(sub)
     p = sub.add_parser("info", help="summary of the arm model")
     p.set_defaults(func=cmd_info)
+    p = sub.add_parser("schema", help="every scenario field with its default, and each "
+                                      "choice of the controller and world slots (YAML)")
+    p.set_defaults(func=cmd_schema)
     return ap
 
 
@@ -438,6 +518,15 @@ def _on_signal(signum, frame):
 
 
 def main(argv=None):
+    """The command line; a closed output pipe ends it quietly (EXIT_BROKEN_PIPE)."""
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+
+
+def _main(argv):
     args = build_parser().parse_args(argv)
     from baxter_nash.analysis import GameSpecError, IndefiniteWeightWarning, NashSolveError
     from baxter_nash.diagrams.config.yaml_schema import ConfigError
@@ -461,6 +550,8 @@ def main(argv=None):
         print(f"\n{prog}: interrupted ({name}); nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
     except OSError as exc:
+        if isinstance(exc, BrokenPipeError):
+            raise
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     finally:

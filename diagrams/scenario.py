@@ -19,7 +19,7 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from baxter_nash import models
 from baxter_nash.diagrams.arm import ArmDeviation
-from baxter_nash.diagrams.config.validators import check_number
+from baxter_nash.diagrams.config.validators import check_integer, check_number
 from baxter_nash.diagrams.config.yaml_schema import ConfigError, dump_typed, load_typed, read_text
 from baxter_nash.diagrams.controllers import CONTROLLERS, Controller, Nash
 from baxter_nash.diagrams.hardware import Hardware
@@ -36,6 +36,9 @@ def as_welded(scenario):
     continuous plant and on the ideal arm's hardware (see each world's
     `welded_counterpart`)."""
     return scenario.world.welded_counterpart(scenario)
+
+
+SEED_MAX = 2**64 - 1          # Drake's RandomGenerator takes 64-bit seeds
 
 
 @dataclass
@@ -75,7 +78,7 @@ class Scenario:
         self.world.validate(self)
         self.plant.validate("plant")
         self.controller_model.validate("controller_model")
-        check_number("seed", self.seed, 0, low_open=False, integer=True)
+        check_integer("seed", self.seed, 0, SEED_MAX)
         check_number("initial_error", self.initial_error, 0.0, 0.5, low_open=False)
         check_number("duration", self.duration, 0.0, 3600.0)
         check_number("trajectory_duration", self.trajectory_duration, 0.0, 3600.0)
@@ -171,3 +174,32 @@ def dump_scenario(scenario):
     names = ", ".join(type(v).__name__ for v in outside.values())
     return (f"# {names} is not one of the package's choices; this file records the run but "
             "cannot be loaded as is\n" + yaml.safe_dump(scenario.as_dict(), sort_keys=False))
+
+
+def schema_reference():
+    """Every field of a scenario with its default, as YAML (what `baxter-nash schema`
+    prints): the defaults, then each choice of the controller and world slots with its
+    own fields. Each class's docstring (and the README) says what a field means."""
+    lines = ["# Every field of a scenario, at its default (baxter-nash schema).",
+             "# Load any subset: absent fields keep these values.", "",
+             dump_scenario(Scenario()).rstrip(), ""]
+    for slot, kinds in (("controller", CONTROLLERS), ("world", WORLDS)):
+        lines.append(f"# The {slot} slot's choices, each at its defaults:")
+        for kind in kinds:
+            text = dump_typed(dataclasses.replace(Scenario(), **{slot: kind()}))
+            lines += ["# " + ln for ln in _slot_lines(text, slot)]
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def _slot_lines(text, slot):
+    """The lines of `slot:` and its indented block in a dumped scenario."""
+    out, inside = [], False
+    for line in text.splitlines():
+        if line.startswith(f"{slot}:"):
+            inside = True
+        elif inside and line and not line.startswith(" "):
+            break
+        if inside:
+            out.append(line)
+    return out

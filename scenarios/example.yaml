@@ -1,5 +1,6 @@
 # A scenario for `baxter-nash run --config scenarios/example.yaml`.
-# Every field is optional; absent ones keep their defaults (see README).
+# Every field is optional; absent ones keep their defaults. `baxter-nash schema` prints
+# every field of a scenario with its default.
 controller: !Nash        # or !InverseDynamicsPD (kp, kd per joint, or matched: {preset: ...})
   preset: default        # paper | default
   alpha: 1.0             # alpha = alpha I (eq. (3)), rad/s

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Set up the virtual environment (idempotent) and run the whole test suite.
+# Set up the virtual environment (installing only when pyproject.toml changed) and run the
+# whole test suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-[ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/python -m pip install -q --disable-pip-version-check -e '.[test]'
+bash scripts/setup_venv.sh test
 exec .venv/bin/python -m pytest "$@"

@@ -220,7 +220,7 @@ BAD = {
     "missing field": ("vary:\n  - {field: plant.mass_scal, values: [1.0]}\n",
                       "vary[0].field: plant.mass_scal: ArmDeviation has no field 'mass_scal'"),
     "no weights": ("vary:\n  - {field: controller.weights.r11, values: [2.0]}\n",
-                   "vary[0].field: controller.weights.r11: nothing has no field"),
+                   "vary[0].field: controller.weights.r11: the field holding 'r11' is empty"),
     "latency without a rate": ("vary:\n  - {field: hardware.command_latency_s, values: [0.001]}\n",
                                "hardware.command_latency_s: 0.001 is invalid; a latency needs a "
                                "sampled controller"),

@@ -126,7 +126,8 @@ def test_the_contact_world_on_the_twin_runs_beside_its_ideal_contact_run(tmp_pat
     assert ideal.hardware.is_ideal
     f = tmp_path / "twin_contact.yaml"
     f.write_text(open(PICK).read() + "hardware: {control_rate_hz: 1000.0, gravity_compensation: robot}\nduration: 1.0\n")
-    assert cli.main(["run", "--config", str(f), "--no-replay", "--out", str(tmp_path / "o")]) == 0
+    assert cli.main(["run", "--config", str(f), "--no-replay", "--out",
+                     str(tmp_path / "o")]) == cli.EXIT_NOT_FINE     # the task: cut short
     capsys.readouterr()
     m = json.loads((tmp_path / "o" / "metrics.json").read_text())
     assert m["ideal"]["block"]["distance_to_marker_m"] == pytest.approx(

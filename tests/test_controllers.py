@@ -206,7 +206,7 @@ def test_compare_writes_its_table_figures_and_margins(tmp_path, capsys):
     K = sum(Nash().solve(24.0)[1].K)
     kp, kd = np.diag(K[:, :7]) + np.diag(K[:, 7:]), np.diag(K[:, 7:])
     w = np.sqrt((kd**2 + np.sqrt(kd**4 + 4 * kp**2)) / 2)
-    assert m["delay_margin_s"] == pytest.approx(min(np.arctan2(kd * w, kp) / w), rel=1e-9)
+    assert m["design_delay_margin_s"] == pytest.approx(min(np.arctan2(kd * w, kp) / w), rel=1e-9)
     # Continuation in steps of 0.0005 from 1.28 keeps S1 inside its limit up to 1.2885
     # and not at 1.289; the adaptive search stops within its tolerance of that edge.
     assert m["mass_scale_max"] == pytest.approx(1.2885, abs=1.5e-3)

@@ -36,7 +36,7 @@ def test_valid_game_builds():
      r"R\[0\]\[1\]: shape \(2, 2\), expected \(1, 1\)"),
     (lambda A, B, Q, R: (A, B, Q, [[[[0.0]], R[0][1]], R[1]]),
      r"R\[0\]\[0\]: must be positive definite"),
-    (lambda A, B, Q, R: (A, B, Q, [R[0]]), "R: expected an 2 x 2 nested list"),
+    (lambda A, B, Q, R: (A, B, Q, [R[0]]), "R: expected a nested list of 2 x 2 entries"),
     (lambda A, B, Q, R: (A, B, [-np.eye(2), Q[1]], R),
      r"Q\[0\]: not positive semi-definite \(smallest eigenvalue -1\).*allow_indefinite=True"),
     (lambda A, B, Q, R: (A, B, Q, [[R[0][0], [[-0.5]]], R[1]]),

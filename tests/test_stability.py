@@ -216,4 +216,4 @@ def test_the_margin_stops_where_the_branch_first_leaves_the_joint_limits(measure
     A_cl = game.A - sum(B @ K for B, K in zip(game.B, sol.K))
     point = eq.branch_point(mass, 1.0, 1.5, A_cl)
     assert not point["stable"] and "E1" in point["note"]
-    assert f"ends at {value:.4g}" in point["note"]
+    assert f"is lost at the model error = {value:.4g}" in point["note"]

@@ -255,7 +255,7 @@ def test_where_drake_cannot_linearise_the_twin_the_reason_is_given():
     assert "hybrid" in ss.why_not(hybrid)
     twin = diagrams.load_scenario("scenarios/baxter_twin.yaml")
     assert ss.why_not(twin) is None
-    assert len(ss.smooth_part(twin)[1]) == 3
+    assert len(ss.smooth_part(twin)[1]) == 4     # encoders, noise, backlash, Coulomb friction
 
 
 def test_the_robots_own_compensation_decides_whether_a_heavier_arm_sags(measured):

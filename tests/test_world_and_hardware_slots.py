@@ -33,6 +33,9 @@ class BareArm(Welded):
     def metrics(self, result):
         return {"bare_arm": {"bodies": result.loop.plant.num_bodies()}}
 
+    def task_status(self, metrics, result):
+        return None
+
 
 @dataclasses.dataclass
 class ActuatorGain(Hardware):

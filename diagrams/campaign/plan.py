@@ -168,9 +168,11 @@ def _child(obj, name, index, path):
         names = [f.name for f in dataclasses.fields(obj)]
     else:
         names = [n for n in dir(obj) if not n.startswith("_") and not callable(getattr(obj, n))]
-    if obj is None or name not in names:
-        where = "nothing" if obj is None else type(obj).__name__
-        raise KeyError(f"{path}: {where} has no field '{name}'")
+    if obj is None:
+        raise KeyError(f"{path}: the field holding '{name}' is empty (null) in the base "
+                       "scenario; give it in base: first")
+    if name not in names:
+        raise KeyError(f"{path}: {type(obj).__name__} has no field '{name}'")
     value = getattr(obj, name)
     if index is not None:
         if not isinstance(value, list) or index >= len(value):
@@ -338,7 +340,8 @@ class CampaignPlan:
         return list(self._runs)
 
     def command(self, index, campaign_file, out_dir):
-        return f"baxter-nash campaign {campaign_file} --run {index} --out {out_dir}/run-{index}"
+        return (f"baxter-nash campaign {campaign_file} --run {index} --out "
+                f"{str(out_dir).rstrip('/')}-run-{index}")
 
 
 def _default_labels(controllers):

@@ -10,8 +10,12 @@ raises is recorded with status `error`.
 """
 
 import contextlib
+import json
 import logging
 import os
+import re
+import signal
+import threading
 import time
 import traceback
 import warnings
@@ -23,7 +27,8 @@ from baxter_nash.diagrams.campaign.store import (CampaignDirectory, ResultStore,
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.run.metrics import table_row
 
-STATUS = {"ok": "ok", "diverged": "unstable", "left_joint_limits": "limits"}
+STATUS = {"ok": "ok", "diverged": "unstable", "left_joint_limits": "limits",
+          "task_failed": "task_failed"}
 DROPPED = ("config", "versions", "schema", "joints", "ideal", "status", "controller")
 WORKERS_MAX = 256
 
@@ -52,7 +57,9 @@ def _metrics_row(metrics):
            "status_time_s": s["time_s"], "status_joint": s["joint"]}
     row.update(flatten({k: v for k, v in metrics.items() if k not in DROPPED}))
     figures = table_row(metrics)
-    row["rms_error_rad"] = figures["tracking_error_rms_max_rad"]
+    row["tracking_error_rms_max_rad"] = figures["tracking_error_rms_max_rad"]
+    row["tracking_error_rms_after_settling_max_rad"] = \
+        figures["tracking_error_rms_after_settling_max_rad"]
     for k, ratio in enumerate(figures["cost_ratio"] or []):
         row[f"cost_ratio.{k + 1}"] = ratio
     return row
@@ -81,6 +88,26 @@ def check_cluster_options(workers, scheduler):
                           "cluster's own workers run the campaign")
     if workers is not None and not 1 <= workers <= WORKERS_MAX:
         raise ConfigError(f"--workers: {workers} is invalid; give 1 to {WORKERS_MAX}")
+    if scheduler:
+        check_scheduler(scheduler)
+
+
+def check_scheduler(scheduler):
+    """ConfigError unless `scheduler` is a Dask address (tcp://host:port, ...) or a
+    readable scheduler file (JSON with an address)."""
+    fix = "give the scheduler's address (e.g. tcp://127.0.0.1:8786) or its scheduler file"
+    if re.match(r"^[a-z][a-z0-9+]*://\S+$", scheduler):
+        return
+    if not os.path.exists(scheduler):
+        raise ConfigError(f"--scheduler: {scheduler!r} is neither an address nor a file; {fix}")
+    try:
+        with open(scheduler) as f:
+            info = json.load(f)
+    except (OSError, ValueError, UnicodeDecodeError):
+        raise ConfigError(f"--scheduler: {scheduler} is not a Dask scheduler file (JSON); "
+                          f"{fix}") from None
+    if not isinstance(info, dict) or not isinstance(info.get("address"), str):
+        raise ConfigError(f"--scheduler: {scheduler} has no scheduler address; {fix}")
 
 
 @contextlib.contextmanager
@@ -93,16 +120,34 @@ def dask_client(workers=None, scheduler=None):
         kind = "scheduler_file" if os.path.isfile(scheduler) else "address"
         try:
             client = Client(**{kind: scheduler}, timeout="10s")
-        except (OSError, TimeoutError) as exc:
-            raise ConfigError(f"--scheduler: cannot reach {scheduler}: {exc}") from None
+        except Exception as exc:        # Dask raises OSError, TimeoutError, ValueError, ...
+            raise ConfigError(f"--scheduler: cannot reach {scheduler}: "
+                              f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                              ) from None
         with client:
             yield client
         return
     n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
-            Client(cluster) as client:
+    with _workers_ignore_sigint():
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+    with cluster, Client(cluster) as client:
         yield client
+
+
+@contextlib.contextmanager
+def _workers_ignore_sigint():
+    """Worker processes started inside inherit SIGINT ignored: a Ctrl-C on the terminal
+    reaches the whole process group, and only this process should answer it (it cancels
+    the runs and closes the cluster)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 @dataclass

@@ -20,9 +20,9 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from baxter_nash.diagrams.run.output_dir import (MARKER, MARKER_SCHEMA, OutputError,
-                                                 check_creatable, claim, is_ours, remove_created,
-                                                 resolve_out)
+from baxter_nash.diagrams.run.output_dir import (OutputError, check_creatable, claim, is_ours,
+                                                 remove_created, remove_owned, resolve_out,
+                                                 user_files, write_marker)
 
 RESULTS = "results.parquet"
 SESSIONS = "sessions.json"
@@ -31,6 +31,10 @@ PARTS = ".parts"
 LEADING = ("index", "controller", "point", "sample", "status", "error", "wall_time_s")
 TIMING = ("wall_time_s", "real_time_factor")      # the only columns that differ between runs
 MERGE_EVERY_S = 5.0
+SUMMARY = "summary.md"
+FIGURES = ("outcomes.png", "distributions.png", "robustness_map.png")
+OWNED = (CAMPAIGN, RESULTS, SESSIONS, SUMMARY, PARTS + "/", ".*.tmp",
+         *(f"figures/{name}" for name in FIGURES))   # what the marker lists as this tool's
 
 
 def flatten(metrics, prefix=""):
@@ -133,6 +137,7 @@ class CampaignDirectory:
         self.resume, self.overwrite = resume, overwrite
         self.created = []
         self.lock = None
+        self.kept = []
         self._check()
 
     def _check(self):
@@ -155,17 +160,18 @@ class CampaignDirectory:
         elif not self.overwrite:
             raise OutputError(f"--out: {t} holds an earlier output; pass --resume to continue "
                               "it or --overwrite to replace it")
+        else:
+            self.kept = user_files(t, "--out")
 
     def __enter__(self):
         self.created, self.lock = claim(self.target, "--out")
         t = self.target
-        if t.exists() and self.overwrite:
-            for child in t.iterdir():
-                shutil.rmtree(child) if child.is_dir() else child.unlink()
+        if t.exists() and self.overwrite and is_ours(t):
+            self.kept = remove_owned(t, "--out")
         if not t.exists():
             t.mkdir()
             self.created.append(t)
-        (t / MARKER).write_text(json.dumps({"schema": MARKER_SCHEMA, "kind": "campaign"}) + "\n")
+        write_marker(t, OWNED, kind="campaign")
         (t / CAMPAIGN).write_text(self.text)
         return self
 

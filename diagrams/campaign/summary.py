@@ -13,8 +13,9 @@ import numpy as np  # noqa: E402
 
 from baxter_nash.diagrams.run.figures import _save  # noqa: E402
 
-OUTCOMES = ("ok", "unstable", "limits", "error")
-COLOURS = {"ok": "tab:green", "unstable": "tab:red", "limits": "tab:orange", "error": "tab:gray"}
+OUTCOMES = ("ok", "unstable", "limits", "task_failed", "error")
+COLOURS = {"ok": "tab:green", "unstable": "tab:red", "limits": "tab:orange",
+           "task_failed": "tab:purple", "error": "tab:gray"}
 WORST_SHOWN = 10
 
 
@@ -38,7 +39,7 @@ def outcome_table(plan, rows):
     for label, mine in _by_controller(plan, rows).items():
         counts = Counter(r["status"] for r in mine)
         final = _values(mine, "final_error_max_rad")
-        rms = _values(mine, "rms_error_rad")
+        rms = _values(mine, "tracking_error_rms_max_rad")
         ratios = [_values(mine, f"cost_ratio.{i}") for i in (1, 2, 3)]
         table.append(dict(
             controller=label, runs=len(mine), **{k: counts.get(k, 0) for k in OUTCOMES},
@@ -73,15 +74,16 @@ def _fmt(x, spec=".3g"):
 
 
 def _outcome_lines(table, tol):
-    lines = ["| controller | runs | ok | unstable | limits | error | within "
-             f"{tol:g} rad | final error median / p90 / max [rad] | RMS median [rad] | "
-             "J_i/J_i* median |", "|---|---:|---:|---:|---:|---:|---:|---|---:|---|"]
+    lines = ["| controller | runs | ok | unstable | limits | task failed | error | within "
+             f"{tol:g} rad | final error median / p90 / max [rad] | whole-run RMS error "
+             "(worst joint) median [rad] | J_i/J_i* median |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---|"]
     for t in table:
         pct = {k: f"{t[k]} ({100 * t[k] / t['runs']:.0f} %)" if t["runs"] else "0"
                for k in OUTCOMES + ("within",)}
         ratio = ", ".join(_fmt(x) for x in t["cost_ratio_median"]) or "—"
         lines.append(f"| {t['controller']} | {t['runs']} | {pct['ok']} | {pct['unstable']} | "
-                     f"{pct['limits']} | {pct['error']} | {pct['within']} | "
+                     f"{pct['limits']} | {pct['task_failed']} | {pct['error']} | {pct['within']} | "
                      f"{_fmt(t['final_median'])} / {_fmt(t['final_p90'])} / "
                      f"{_fmt(t['final_max'])} | {_fmt(t['rms_median'])} | {ratio} |")
     return lines
@@ -148,7 +150,7 @@ def summary_markdown(plan, rows, result, campaign_file, out_dir):
 
 def _outcomes_figure(plan, rows, path):
     table = outcome_table(plan, rows)
-    fig, ax = plt.subplots(figsize=(max(5.0, 1.6 * len(table)), 4.0))
+    fig, ax = plt.subplots(figsize=(max(5.0, 1.6 * len(table)) + 2.0, 4.0), layout="constrained")
     x = np.arange(len(table))
     bottom = np.zeros(len(table))
     for k in OUTCOMES:
@@ -160,31 +162,34 @@ def _outcomes_figure(plan, rows, path):
     ax.set_xticklabels([t["controller"] for t in table], rotation=20, ha="right")
     ax.set_ylabel("fraction of runs")
     ax.set_ylim(0, 1.05)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_title("Outcome per controller")
     return _save(fig, path)
 
 
 def _ecdf(ax, x, label):
+    """The empirical distribution of x, from 0 below its smallest value."""
     x = np.sort(x[np.isfinite(x) & (x > 0)])
     if x.size:
-        ax.step(x, np.arange(1, x.size + 1) / x.size, where="post", label=label)
+        ax.step(np.r_[x[0], x], np.r_[0.0, np.arange(1, x.size + 1) / x.size], where="post",
+                label=label)
 
 
 def _distributions_figure(plan, rows, path):
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(13, 4.2), layout="constrained")
     for label, mine in _by_controller(plan, rows).items():
-        _ecdf(a, _values(mine, "rms_error_rad"), label)
+        _ecdf(a, _values(mine, "tracking_error_rms_max_rad"), label)
         for i in (1, 2, 3):
             _ecdf(b, _values(mine, f"cost_ratio.{i}"), f"{label}, J{i}")
-    a.set(xscale="log", xlabel="RMS tracking error, worst joint [rad]",
-          ylabel="fraction of runs at most", title="RMS error")
+    a.set(xscale="log", xlabel="whole-run RMS tracking error, worst joint [rad]",
+          ylabel="fraction of runs at most", title="RMS error", ylim=(0, 1.02))
     b.set(xscale="log", xlabel="J_i / J_i* (run's cost over the predicted optimum)",
-          ylabel="fraction of runs at most", title="Costs against the Nash prediction")
+          ylabel="fraction of runs at most", title="Costs against the Nash prediction",
+          ylim=(0, 1.02))
     for ax in (a, b):
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(fig, path)
 
 

@@ -80,9 +80,14 @@ def _check_mapping(schema, node, path):
         what = node.value if isinstance(node, yaml.ScalarNode) else "a list"
         raise ConfigError(f"{path or 'the file'}: expected a mapping of {schema.__name__} fields, got "
                           f"{what!r}{_where(node)}; see scenarios/example.yaml")
+    seen = {}
     for key_node, value_node in node.value:
         key = key_node.value
         sub = f"{path}.{key}" if path else key
+        if key in seen:
+            raise ConfigError(f"{sub}: given twice (lines {seen[key]} and "
+                              f"{key_node.start_mark.line + 1}); keep one")
+        seen[key] = key_node.start_mark.line + 1
         if key not in fields:
             raise ConfigError(f"{sub}: unknown field of {schema.__name__}{_where(key_node)}; "
                               f"known fields: {', '.join(fields)}")
@@ -91,6 +96,18 @@ def _check_mapping(schema, node, path):
 
 def _local_tag(node):
     return node.tag[1:] if node.tag.startswith("!") and not node.tag.startswith("!!") else None
+
+
+def mapping_keys(text, path):
+    """{key: line} of the mapping at `path` (a tuple of keys) in YAML text, or {}."""
+    node = _compose(text, "config")
+    for key in path:
+        if not isinstance(node, yaml.MappingNode):
+            return {}
+        node = next((v for k, v in node.value if k.value == key), None)
+    if not isinstance(node, yaml.MappingNode):
+        return {}
+    return {k.value: k.start_mark.line + 1 for k, _ in node.value}
 
 
 def check_node(schema, node, path, tag_checked=False):
@@ -171,6 +188,35 @@ def load_typed(schema, text, defaults, name="config"):
         raise ConfigError(f"{name}: {str(exc).splitlines()[0]}") from None
 
 
+def _tag_choices(schema, value, node):
+    """Tag every choice's node with its type (Drake's dump leaves the first alternative of
+    a union untagged, as its default), so a reader sees which variant ran."""
+    args = _union_args(schema)
+    if args is not None:
+        options = [a for a in args if a is not type(None)]
+        if value is None or len(options) < 1:
+            return
+        if len(options) > 1 and _local_tag(node) is None:
+            node.tag = f"!{type(value).__name__}"
+        schema = type(value) if len(options) > 1 else options[0]
+    if isinstance(node, yaml.SequenceNode) and typing.get_origin(schema) in (list, typing.List):
+        (item,) = typing.get_args(schema)
+        for v, sub in zip(value, node.value):
+            _tag_choices(item, v, sub)
+        return
+    fields = _fields(schema)
+    if fields is not None and isinstance(node, yaml.MappingNode):
+        for key_node, value_node in node.value:
+            if key_node.value in fields:
+                _tag_choices(fields[key_node.value], getattr(value, key_node.value),
+                             value_node)
+
+
 def dump_typed(config):
+    """The config as YAML (Drake's yaml_dump_typed), every choice tagged."""
     from pydrake.common.yaml import yaml_dump_typed
-    return yaml_dump_typed(config)
+    root = yaml.compose(yaml_dump_typed(config), Loader=yaml.SafeLoader)
+    if root is None:
+        return "{}\n"
+    _tag_choices(type(config), config, root)
+    return yaml.serialize(root, Dumper=yaml.SafeDumper)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.geometry import (Box, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
                               SceneGraph)
+from pydrake.math import RigidTransform
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
@@ -23,6 +24,7 @@ from baxter_nash import models
 from baxter_nash.models import generate as scene
 
 REPLAY_FPS = 20.0
+GRID_Z = scene.TABLE_TOP_Z - scene.TABLE_SIZE[2]   # the grid under the table, not above it
 GHOST_COLOR = Rgba(0.25, 0.6, 1.0, 0.25)      # translucent blue: the arm at q_des
 GHOST_INFLATION = 1.15                          # ghost radii, so it sheathes a tracking arm
 BLOCK_PATH = "/carried_block"
@@ -104,6 +106,7 @@ def finish_replay(loop, result, path):
     meshcat.StopRecording()
     meshcat.PublishRecording()
     meshcat.SetProperty("/Axes", "visible", False)
+    meshcat.SetTransform("/Grid", RigidTransform([0.0, 0.0, GRID_Z]))
     meshcat.SetCameraPose(np.array([1.9, -0.6, 0.7]), np.array([0.55, 0.35, -0.05]))
     html = meshcat.StaticHtml()
     with open(path, "w") as f:

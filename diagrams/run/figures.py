@@ -25,8 +25,9 @@ EXPERIMENTAL, SIMULATED, DESIRED = "tab:blue", "tab:green", "tab:red"
 
 
 def _joint_panels(title, ylabel, n=len(NAMES)):
-    """One panel per joint, two columns, every panel with its own tick labels."""
-    rows = -(-n // 2)
+    """One panel per joint, two columns, every panel with its own tick labels, and a
+    free panel for the legend (`joint_legend`)."""
+    rows = -(-(n + 1) // 2)
     fig, axes = plt.subplots(rows, 2, figsize=(11, 2.5 * rows), sharex=True)
     fig.suptitle(title)
     axes = axes.ravel()
@@ -39,6 +40,13 @@ def _joint_panels(title, ylabel, n=len(NAMES)):
         axes[k].tick_params(labelbottom=True)
         axes[k].set_xlabel("time [s]")
     return fig, axes[:n]
+
+
+def joint_legend(fig, ax):
+    """The panels' legend in the free panel after the last joint's, over no curve."""
+    handles, labels = ax[0].get_legend_handles_labels()
+    spare = fig.axes[len(ax)]
+    spare.legend(handles, labels, loc="center", fontsize=8)
 
 
 def _runs(result, ideal):
@@ -57,7 +65,7 @@ def _per_joint_figure(path, title, ylabel, runs, series, extra=None):
             ax[k].plot(run.t, y[:, k], color=colour, lw=1.0, label=label)
     if extra:
         extra(ax)
-    ax[0].legend(loc="best", fontsize=8)
+    joint_legend(fig, ax)
     return _save(fig, path)
 
 
@@ -84,8 +92,10 @@ def make_figures(result, out_dir, ideal=None):
                           "q [rad]", runs, lambda r: r.q, desired),
         _per_joint_figure(out / "errors.png", "Tracking errors e1 = q_des - q, cf. paper Fig. 3",
                           "e1 [rad]", runs, lambda r: r.e1),
-        _per_joint_figure(out / "torques.png", "Joint torques, cf. paper Fig. 4", "tau [N m]",
-                          runs, applied_torque, limits),
+        _per_joint_figure(out / "torques.png", "Joint torques reaching the arm (after the "
+                          "hardware: held, gravity-compensated, saturated, lagged), cf. paper "
+                          "Fig. 4" if ideal is not None else "Joint torques (the controller's "
+                          "command), cf. paper Fig. 4", "tau [N m]", runs, applied_torque, limits),
     ]
     if result.J is not None:
         title = "Players' costs on the twin, cf. paper Fig. 6" if ideal else \
@@ -108,19 +118,20 @@ def controller_label(scenario):
 
 
 def _costs_figure(result, path, title):
-    fig, axc = plt.subplots(figsize=(8, 5))
+    fig, axc = plt.subplots(figsize=(11, 5))
     pred = result.loop.controller.setup.predicted_costs()
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i in range(result.J.shape[1]):
         axc.plot(result.t, result.J[:, i], color=colors[i], label=f"J_{i + 1}(t), player {i + 1}")
-        axc.axhline(pred[i], color=colors[i], ls="--", label=f"optimum 1/2 e0' P_{i + 1} e0")
+        axc.axhline(pred[i], color=colors[i], ls="--",
+                    label=f"1/2 e0' P_{i + 1} e0: optimum of the\nregulation problem from e0")
     axc.set_xlabel("time [s]")
     axc.set_ylabel("cost J_i [-]")
     axc.set_title(title)
     if not result.scenario.hardware.is_ideal:
         axc.set_yscale("log")
     axc.grid(alpha=0.3)
-    axc.legend(loc="lower right")
+    axc.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     return _save(fig, path)
 
 
@@ -128,6 +139,9 @@ def _eigenvalue_figure(A_cl, path, at_t0):
     w = np.linalg.eigvals(A_cl)
     fig, axe = plt.subplots(figsize=(6, 5))
     axe.scatter(w.real, w.imag, marker="x", color="tab:blue", label="eig(A_cl)")
+    for z, count in coincident(w):
+        axe.annotate(f"x{count}", (z.real, z.imag), textcoords="offset points", xytext=(6, 4),
+                     fontsize=8, color="tab:blue")
     axe.axvline(0.0, color="k", lw=1)
     axe.set_xlabel("Re [1/s]")
     axe.set_ylabel("Im [1/s]")
@@ -137,8 +151,24 @@ def _eigenvalue_figure(A_cl, path, at_t0):
     return _save(fig, path)
 
 
+def coincident(w, rel_tol=1e-6):
+    """[(eigenvalue, multiplicity)] of the eigenvalues that coincide (within rel_tol of
+    the largest modulus), each group once."""
+    scale = max(1.0, float(np.max(np.abs(w)))) * rel_tol
+    groups = []
+    for z in w:
+        for g in groups:
+            if abs(g[0] - z) <= scale:
+                g[1] += 1
+                break
+        else:
+            groups.append([z, 1])
+    return [(z, c) for z, c in groups if c > 1]
+
+
 def _save(fig, path):
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

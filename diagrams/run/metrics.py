@@ -105,6 +105,12 @@ def _spectral_abscissa(result):
 
 
 def compute_metrics(result):
+    """metrics.json of a run (README); a run whose world says its task failed (the contact
+    pick-and-place) gets that status, unless the monitor stopped it first."""
+    world = result.scenario.world.metrics(result)
+    failed = result.scenario.world.task_status(world, result) if result.status.ok else None
+    if failed:
+        result.status.__init__(failed[0], failed[1], None, failed[2])
     sim_time = float(result.t[-1]) if len(result.t) else 0.0
     wall = result.wall_time_s
     return {
@@ -118,7 +124,7 @@ def compute_metrics(result):
         **_torques(result),
         **_game(result),
         "closed_loop_spectral_abscissa": _spectral_abscissa(result),
-        **result.scenario.world.metrics(result),
+        **world,
         "simulated_time_s": sim_time,
         "wall_time_s": wall,
         "real_time_factor": sim_time / wall if wall > 0 else None,

@@ -1,15 +1,18 @@
 """Output locations that never destroy a user's files and never leave half a result.
 
-A run writes into a hidden sibling directory, marks it as this tool's output, and moves
-it into place only at the end. `--overwrite` replaces only a directory (or file) that
-carries this tool's marker; anything else is refused. A lock next to the output makes a
-second run into the same place fail at once instead of racing. Everything created on
-the way (parent directories, the staging directory, the lock) is removed if the run
-fails or is interrupted.
+A run writes into a hidden sibling directory, marks it as this tool's output with the
+list of every file it wrote, and moves it into place only at the end. `--overwrite`
+replaces only a directory that carries this tool's marker, and within it only the files
+the marker lists: anything else in it (a user's notes, a folder) is moved into the new
+output unchanged. A single-file report is replaced only if it is an earlier report of
+this tool (its JSON schema). A lock next to the output makes a second run into the same
+place fail at once instead of racing. Everything created on the way (parent directories,
+the staging directory, the lock) is removed if the run fails or is interrupted.
 """
 
 from __future__ import annotations
 
+import fnmatch
 import json
 import os
 import shutil
@@ -17,7 +20,8 @@ import tempfile
 from pathlib import Path
 
 MARKER = ".baxter-nash-output"
-MARKER_SCHEMA = "baxter-nash/output/1"
+MARKER_SCHEMA = "baxter-nash/output/2"
+OLD_MARKER_SCHEMA = "baxter-nash/output/1"
 
 
 class OutputError(Exception):
@@ -30,13 +34,95 @@ def resolve_out(out, option):
     return Path(out).expanduser().resolve()
 
 
+def read_marker(path):
+    """The marker of a directory this tool wrote, or None."""
+    try:
+        marker = json.loads((Path(path) / MARKER).read_text())
+    except (OSError, ValueError):
+        return None
+    return marker if isinstance(marker, dict) else None
+
+
 def is_ours(path):
     """Whether `path` is a directory this tool wrote (it carries the marker)."""
-    marker = Path(path) / MARKER
+    marker = read_marker(path)
+    return marker is not None and marker.get("schema") in (MARKER_SCHEMA, OLD_MARKER_SCHEMA)
+
+
+def tree(path):
+    """Every file (and empty directory) under path, as sorted relative POSIX paths."""
+    root = Path(path)
+    found = []
+    for dirpath, dirnames, filenames in os.walk(root):
+        rel = Path(dirpath).relative_to(root)
+        found += [(rel / f).as_posix() for f in filenames]
+        if not dirnames and not filenames and rel != Path("."):
+            found.append(rel.as_posix() + "/")
+    return sorted(found)
+
+
+def owned(relpath, files):
+    """Whether a marker's file list names relpath: an entry ending in / owns its subtree,
+    one with * is a pattern (fnmatch)."""
+    return relpath in files or any(f.endswith("/") and relpath.startswith(f)
+                                   or "*" in f and fnmatch.fnmatchcase(relpath, f)
+                                   for f in files)
+
+
+def remove_owned(path, option):
+    """Remove what this tool wrote in an earlier output of ours (its marker's list),
+    keeping every other file and the folders that hold them; the user's files kept."""
+    kept = user_files(path, option)
+    files = set(read_marker(path)["files"])
+    for rel in tree(path):
+        if owned(rel, files):
+            target = Path(path) / rel.rstrip("/")
+            target.rmdir() if rel.endswith("/") else target.unlink()
+    for dirpath, _, _ in sorted(os.walk(path), key=lambda w: -len(w[0])):
+        if Path(dirpath) != Path(path) and not any(Path(dirpath).iterdir()):
+            Path(dirpath).rmdir()
+    return kept
+
+
+def user_files(path, option):
+    """The files in an earlier output of ours that its marker does not list: a user's.
+    OutputError for a marker without a file list (an earlier version's)."""
+    marker = read_marker(path)
+    if marker.get("schema") == OLD_MARKER_SCHEMA or not isinstance(marker.get("files"), list):
+        raise OutputError(f"{option}: {path} was written by an earlier baxter-nash that kept no "
+                          "list of its files, so --overwrite cannot tell them from yours; "
+                          "remove it yourself or choose another directory")
+    files = set(marker["files"])
+    return [f for f in tree(path) if not owned(f, files)]
+
+
+def write_marker(directory, files, **extra):
+    """The marker naming `files` (relative paths, itself included) as this tool's."""
+    entries = sorted(set(files) | {MARKER})
+    (Path(directory) / MARKER).write_text(
+        json.dumps(dict(schema=MARKER_SCHEMA, files=entries, **extra), indent=1) + "\n")
+
+
+def file_mode():
+    """The mode a new file gets under the process's umask (tempfile makes 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def dir_mode():
+    """The mode a new directory gets under the process's umask (mkdtemp makes 0700)."""
+    return 0o777 & ~(0o666 & ~file_mode())
+
+
+def report_schema(path):
+    """The schema of a JSON report file, or None."""
     try:
-        return json.loads(marker.read_text()).get("schema") == MARKER_SCHEMA
-    except (OSError, ValueError, AttributeError):
-        return False
+        with open(path) as f:
+            data = json.load(f)
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    return data.get("schema") if isinstance(data, dict) else None
 
 
 def missing_parents(path):
@@ -67,11 +153,12 @@ class Lock:
                 return self
             except FileExistsError:
                 if not self._stale():
-                    raise OutputError(f"{self.target}: another "
-                                      f"baxter-nash process is writing it (lock {self.path}); "
-                                      "wait for it or choose another output") from None
+                    raise OutputError(f"{self.target}: another baxter-nash process is "
+                                      "writing it; wait for it or choose another output") \
+                        from None
                 shutil.rmtree(self.path, ignore_errors=True)
-        raise OutputError(f"{self.path}: could not take the lock")
+        raise OutputError(f"{self.target}: another baxter-nash process keeps taking it; "
+                          "wait for it or choose another output")
 
     def _stale(self):
         try:
@@ -130,6 +217,10 @@ def claim(target, option):
     except OutputError:
         remove_created(created)
         raise
+    except OSError as exc:
+        remove_created(created)
+        raise OutputError(f"{option}: cannot write into {target.parent}: {exc.strerror}; "
+                          "choose a writable location") from None
     return created, lock
 
 
@@ -137,15 +228,18 @@ class StagedOutput:
     """Write into `stage`, then `commit()` moves it to `target`; `discard()` (also on any
     exception when used as a context manager) removes everything this created.
 
-    kind: "directory" (a run's output) or "file" (a single report).
+    kind: "directory" (a run's output) or "file" (a single report, whose JSON `schema`
+    starts with `schema`: only such a file is replaced). After commit, `kept` lists the
+    user's files carried over from the earlier output.
     """
 
-    def __init__(self, out, overwrite, option="--out", kind="directory"):
+    def __init__(self, out, overwrite, option="--out", kind="directory", schema=None):
         self.target = resolve_out(out, option)
-        self.option, self.kind, self.overwrite = option, kind, overwrite
+        self.option, self.kind, self.overwrite, self.schema = option, kind, overwrite, schema
         self.created_parents = []
         self.lock = None
         self.stage = None
+        self.kept = []
         self._check()
 
     def _check(self):
@@ -163,38 +257,66 @@ class StagedOutput:
                 raise OutputError(f"{self.option}: {t} was not written by baxter-nash (no "
                                   f"{MARKER} in it); --overwrite replaces only its own "
                                   "outputs, so choose another directory")
-        if self.kind == "file" and t.exists() and not self.overwrite:
-            raise OutputError(f"{self.option}: {t} exists; pass --overwrite to replace it")
+            self.kept = user_files(t, self.option)
+        if self.kind == "file" and t.exists():
+            if not self.overwrite:
+                raise OutputError(f"{self.option}: {t} exists; pass --overwrite to replace it")
+            found = report_schema(t)
+            if self.schema and not (isinstance(found, str) and found.startswith(self.schema)):
+                raise OutputError(f"{self.option}: {t} is not an earlier report of this tool "
+                                  f"(no schema {self.schema}...); --overwrite replaces only "
+                                  "those, so choose another file")
         check_creatable(t, self.option)
 
     def __enter__(self):
         self.created_parents, self.lock = claim(self.target, self.option)
         prefix = f".{self.target.name}.partial-"
-        if self.kind == "directory":
-            self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=self.target.parent))
-            umask = os.umask(0)
-            os.umask(umask)
-            self.stage.chmod(0o777 & ~umask)
-            (self.stage / MARKER).write_text(json.dumps({"schema": MARKER_SCHEMA}) + "\n")
-        else:
-            fd, name = tempfile.mkstemp(prefix=prefix, dir=self.target.parent)
-            os.close(fd)
-            self.stage = Path(name)
+        try:
+            if self.kind == "directory":
+                self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=self.target.parent))
+                self.stage.chmod(dir_mode())
+            else:
+                fd, name = tempfile.mkstemp(prefix=prefix, dir=self.target.parent)
+                os.close(fd)
+                self.stage = Path(name)
+                self.stage.chmod(file_mode())
+        except OSError as exc:
+            self.discard()
+            raise OutputError(f"{self.option}: cannot write into {self.target.parent}: "
+                              f"{exc.strerror}; choose a writable location") from None
         return self
 
     def commit(self):
-        """Move the staged output into place (replacing an earlier output of ours)."""
+        """Move the staged output into place, replacing an earlier output of ours and
+        carrying the user's files in it over unchanged."""
         t = self.target
-        if self.kind == "directory" and t.exists():
-            trash = Path(tempfile.mkdtemp(prefix=f".{t.name}.old-", dir=t.parent))
-            os.replace(t, trash / t.name)
-            os.replace(self.stage, t)
-            shutil.rmtree(trash, ignore_errors=True)
+        if self.kind == "directory":
+            write_marker(self.stage, tree(self.stage))
+            if t.exists():
+                self._replace_keeping_user_files()
+            else:
+                os.replace(self.stage, t)
         else:
             os.replace(self.stage, t)
         self.stage = None
         self.created_parents = []
         self.lock.release()
+
+    def _replace_keeping_user_files(self):
+        t = self.target
+        self.kept = user_files(t, self.option)
+        clash = [f for f in self.kept if os.path.lexists(self.stage / f.rstrip("/"))]
+        if clash:
+            raise OutputError(f"{self.option}: your file {t / clash[0]} has the name of an "
+                              "output; rename it (nothing was changed)")
+        trash = Path(tempfile.mkdtemp(prefix=f".{t.name}.old-", dir=t.parent))
+        os.replace(t, trash / t.name)
+        os.replace(self.stage, t)
+        for f in self.kept:
+            dest = t / f.rstrip("/")
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(trash / t.name / f.rstrip("/"), dest)
+        shutil.rmtree(trash, ignore_errors=True)
 
     def discard(self):
         if self.stage is not None:

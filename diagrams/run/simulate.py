@@ -20,6 +20,35 @@ from baxter_nash.diagrams.loop.closed_loop import ClosedLoop, build_closed_loop
 from baxter_nash.diagrams.hardware import Hardware
 from baxter_nash.diagrams.scenario import Scenario
 
+SERIES_MEANINGS = {
+    "t": "time [s]",
+    "q": "true joint positions of the simulated arm [rad]",
+    "v": "true joint velocities of the simulated arm [rad/s]",
+    "q_des": "desired positions [rad]", "v_des": "desired velocities [rad/s]",
+    "e": "the controller's error [e1; e2] from what it measures (on the twin: measured)",
+    "tau": "the controller's torque command [N m]",
+    "J": "the players' running costs J_i(t), from the controller's error",
+    "q_measured": "measured positions, what the controller saw (encoders, noise, latency) [rad]",
+    "v_measured": "measured velocity estimate, what the controller saw [rad/s]",
+    "tau_held": "the command as the joints receive it (hold, latency) [N m]",
+    "tau_demanded": "the held command plus the robot's gravity compensation [N m]",
+    "tau_applied": "the torque that reaches the arm (saturated, lagged): true [N m]",
+    "tau_friction": "true joint friction on the arm [N m]",
+    "block_state": "true block pose and velocity (quaternion, position, spatial velocity)",
+    "finger_state": "true finger positions and velocities",
+    "contact_record": "deepest finger penetration [m], first obstacle contact time [s] "
+                      "(-1: none), deepest penetration [m], so far",
+}
+
+
+def meaning_of(name):
+    if name in SERIES_MEANINGS:
+        return SERIES_MEANINGS[name]
+    if name[:1] == "u" and name[1:].isdigit():
+        return f"player {name[1:]}'s control u_{name[1:]}, from the controller's error"
+    return ""
+
+
 LIMIT_MARGIN_RAD = 1e-3     # a joint this far past its limit has left it
 DIVERGED_SPEED = 10.0       # |v| above this many times the velocity limit: diverged
 
@@ -81,7 +110,8 @@ class SimulationResult:
 
     def timeseries(self):
         """Every logged array by name (README lists them); on the twin also what the
-        controller saw (q_measured, v_measured) and what the arm got (tau_applied)."""
+        controller saw (q_measured, v_measured) and what the arm got (tau_applied); and
+        `meanings`, rows [name, what it is: true (the simulated arm) or measured]."""
         series = dict(self.series)
         n = self.q.shape[1]
         measured = series.pop("measured_state", None)
@@ -90,6 +120,7 @@ class SimulationResult:
             d["q_measured"], d["v_measured"] = measured[:, :n], measured[:, n:]
         if self.J is not None:
             d["J"] = self.J
+        d["meanings"] = np.array([[k, meaning_of(k)] for k in d], dtype=str)
         return d
 
 
@@ -156,12 +187,19 @@ class SimulationError(RuntimeError):
     """Drake's simulator failed; the message names the time and the likely field."""
 
 
+STIFF_DAMPING_SCALE = 20.0   # the largest plant.damping_scale the default integrator takes
+
+
 def _failure(scenario, sim, exc):
     s = scenario.simulator_config
-    fields = (f"plant_config.time_step ({scenario.plant_config.time_step:g})"
-              if scenario.plant_config.time_step and not sim.get_context().num_continuous_states()
+    discrete = scenario.plant_config.time_step and not sim.get_context().num_continuous_states()
+    fields = (f"plant_config.time_step ({scenario.plant_config.time_step:g})" if discrete
               else f"simulator_config.accuracy ({s.accuracy:g}), max_step_size "
                    f"({s.max_step_size:g}) or integration_scheme ({s.integration_scheme})")
+    if not discrete and scenario.plant.damping_scale > STIFF_DAMPING_SCALE:
+        fields = (f"plant.damping_scale ({scenario.plant.damping_scale:g}: joint damping this "
+                  f"stiff defeats the integrator; at most {STIFF_DAMPING_SCALE:g} with the "
+                  "default simulator_config, or a discrete plant, plant_config.time_step)")
     return (f"the simulation failed at t = {sim.get_context().get_time():.4g} s: "
             f"{str(exc).strip().splitlines()[0]}; the likely field: {fields}")
 

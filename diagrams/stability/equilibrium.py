@@ -185,11 +185,12 @@ def _posture_move(old, new):
 _NO_JUMPS = dict(distance=_posture_move, max_move=BRANCH_STEP_RAD)
 
 
-def branch_point(make, nominal, value, A_cl):
+def branch_point(make, nominal, value, A_cl, name="the model error"):
     """Drake's linearisation at `value`, on the equilibrium branch followed from nominal.
 
-    make(v): the scenario at model error v. Returns a dict: stable, spectral_abscissa,
-    eigenvalue_shift (from A_cl), equilibrium_offset_rad; or stable False and a note.
+    make(v): the scenario at model error v (`name` says what v is). Returns a dict:
+    stable, spectral_abscissa, eigenvalue_shift (from A_cl), equilibrium_offset_rad; or
+    stable False, lost_at (the v where the holding equilibrium is lost) and a note.
     """
     def found(v, guess):
         try:
@@ -200,8 +201,10 @@ def branch_point(make, nominal, value, A_cl):
     reached, bracketed, q = continuation.follow_branch(found, nominal, value, spacing=spacing,
                                                        steps=8, **_NO_JUMPS)
     if bracketed:
-        return dict(stable=False, note=f"the branch ends at {reached:.4g}: "
-                                       + failure_reason(make(just_beyond(reached)), q))
+        return dict(stable=False, lost_at=float(reached),
+                    note=f"the holding equilibrium followed from the exact model is lost at "
+                         f"{name} = {reached:.4g}: "
+                         + failure_reason(make(just_beyond(reached)), q))
     A_m, v_m, u_m = linearized_loop(make(float(value)), q_guess=q)
     return dict(stable=v_m.stable, spectral_abscissa=v_m.spectral_abscissa,
                 eigenvalue_shift=lin.eigenvalue_distance(A_m, A_cl),

@@ -29,6 +29,10 @@ from baxter_nash.diagrams.stability.sampled import twin_section
 from baxter_nash.diagrams.run.simulate import simulate
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 
+SYSTEM_EXACT = "the ideal arm, exactly modelled, continuous (no hardware effects)"
+SYSTEM_MODEL_ERROR = ("the ideal arm with the scenario's plant error (its link errors, mass "
+                      "and payload), continuous, without the twin's hardware effects")
+SYSTEM_MARGINS = "the ideal arm, continuous, its masses scaled or a payload added"
 NOISE_RAD = 1e-6  # the accuracy to which the simulated error matches the linear prediction
 MIN_MASS_SCALE = 1.0 / 64.0
 
@@ -51,7 +55,8 @@ def _equilibrium_section(exact, A_cl):
         eigenvalues_analytic=[[z.real, z.imag] for z in lin.sorted_eigenvalues(A_cl)],
         eigenvalue_distance=lin.eigenvalue_distance(A_e, A_cl),
         matrix_difference=float(np.max(np.abs(A_e - A_cl))),
-        verdict=v_eq.text(), stable=v_eq.stable, spectral_abscissa=v_eq.spectral_abscissa)
+        verdict=v_eq.text(), stable=v_eq.stable, spectral_abscissa=v_eq.spectral_abscissa,
+        system=SYSTEM_EXACT)
 
 
 def _taylor_section(exact, run, A_cl, instants):
@@ -100,7 +105,9 @@ def _configured_section(scenario, A_cl):
                    offending=[[z.real, z.imag] for z in v_m.offending])
     except eq.NoEquilibrium as exc:
         out = dict(verdict=f"UNSTABLE: {exc}", stable=False)
-    out["holding_branch"] = eq.branch_point(lambda t: eq.interpolated(config, t), 0.0, 1.0, A_cl)
+    out["holding_branch"] = eq.branch_point(lambda t: eq.interpolated(config, t), 0.0, 1.0, A_cl,
+                                            name="the fraction of the configured model error")
+    out["system"] = SYSTEM_MODEL_ERROR
     return out
 
 
@@ -109,7 +116,8 @@ def _margins_section(exact, A_cl, samples):
     inverse = lambda r: eq.with_plant(exact, mass_scale=1.0 / r)   # noqa: E731
     payload = lambda m: eq.with_plant(exact, payload_kg=m)         # noqa: E731
     makers = dict(mass_scale=(mass, 1.0), payload_kg=(payload, 0.0))
-    moves = [dict(error=key, value=val, **eq.branch_point(makers[key][0], makers[key][1], val, A_cl))
+    moves = [dict(error=key, value=val, **eq.branch_point(makers[key][0], makers[key][1], val, A_cl,
+                                                          name=key))
              for key, values in samples.items() for val in values]
     stable = eq.model_error_margins(exact)
     within = eq.model_error_margins(exact, max_sag=eq.SAG_RAD)
@@ -121,7 +129,7 @@ def _margins_section(exact, A_cl, samples):
         if bracketed:
             limits[name] = eq.failure_reason(make(eq.just_beyond(value)), q)
     return dict(
-        eigenvalue_moves=moves,
+        system=SYSTEM_MARGINS, eigenvalue_moves=moves,
         mass_scale_max=m_max, mass_scale_bracketed=m_br,
         mass_scale_max_sag_rad=eq.offset_from_home(q_m),
         mass_scale_min=1.0 / inv_max, mass_scale_min_bracketed=inv_br,
@@ -137,34 +145,45 @@ def _margins_section(exact, A_cl, samples):
              "the bound); *_sag_rad: how far that equilibrium is from q_des")
 
 
+SCHEMA = "baxter-nash/stability/2"
+
+
 def stability_report(scenario, instants=(1.0, 4.0, 8.0, 12.0, 16.0, 19.0), margins=True,
-                     samples=None):
+                     samples=None, check_delay_s=None, progress=None):
     """Every check of the module docstring, as a JSON-ready dict (see README); on the
-    twin also its sampled, delayed loop (diagrams.stability.sampled)."""
+    twin also its sampled, delayed loop (diagrams.stability.sampled), its delay margin
+    simulated for check_delay_s on either side when given. progress(text): told each
+    stage as it starts."""
+    say = progress or (lambda text: None)
     scenario.validate()
     if not isinstance(scenario.controller, Nash):
         raise ConfigError(f"controller: the stability report linearises the Nash error system; "
-                          f"got {type(scenario.controller).__name__}")
+                          f"got !{type(scenario.controller).__name__}; use a !Nash controller")
     exact = _exact(scenario)
+    say("simulating the exactly modelled ideal arm")
     run = simulate(dataclasses.replace(exact, duration=max(max(instants) + 1.0, 20.0)))
     setup = run.loop.controller.setup
     A_cl = setup.solution.A_cl
-    report = {"schema": "baxter-nash/stability/1", "config": scenario.as_dict(),
+    say("linearising it (Linearize, FirstOrderTaylorApproximation, Lyapunov)")
+    report = {"schema": SCHEMA, "config": scenario.as_dict(),
               "equilibrium": _equilibrium_section(exact, A_cl),
               "trajectory_taylor": _taylor_section(exact, run, A_cl, instants),
               "lyapunov": _lyapunov_section(run, setup)}
     if not scenario.exact_model:
+        say("following the holding equilibrium to the configured model error")
         report["configured_model_error"] = _configured_section(scenario, A_cl)
     if margins:
+        say("searching the model-error margins")
         samples = samples or dict(mass_scale=[0.5, 1.05, 1.5, 2.0], payload_kg=[0.5, 1.0, 2.0])
         report["margins"] = _margins_section(exact, A_cl, samples)
     if not scenario.hardware.is_ideal:
-        report["twin"] = twin_section(_infinite(scenario), setup.lq_game, setup.solution)
+        report["twin"] = twin_section(_infinite(scenario), setup.lq_game, setup.solution,
+                                      check_delay_s, say)
     return report
 
 
 def _format_margins(m):
-    lines = ["  Model errors (true arm vs controller's model):"]
+    lines = [f"  Model errors (true arm vs controller's model) on {m['system']}:"]
     for mv in m["eigenvalue_moves"]:
         if "spectral_abscissa" in mv:
             lines.append(f"    {mv['error']} = {mv['value']}: spectral abscissa "
@@ -190,8 +209,8 @@ def _format_margins(m):
 
 def _format_configured(c):
     b = c["holding_branch"]
-    return [f"  With the configured model error, at the equilibrium found from q_des: "
-            f"{c['verdict']}",
+    return [f"  {c['system'][0].upper()}{c['system'][1:]}:",
+            f"    at the equilibrium found from q_des: {c['verdict']}",
             "    on the holding branch followed from the exact model: "
             + (b["note"] if "note" in b else
                f"stable: {b['stable']}, spectral abscissa {b['spectral_abscissa']:.4f}, "
@@ -202,7 +221,7 @@ def format_report(r):
     """A plain-text table of a stability report."""
     e = r["equilibrium"]
     lines = ["Closed-loop stability (Drake Linearize vs analytic A_cl = A - sum B_i K_i)",
-             f"  verdict at the equilibrium: {e['verdict']}",
+             f"  {e['system']}: at the held posture, {e['verdict']}",
              f"  eigenvalue distance {e['eigenvalue_distance']:.2e}, "
              f"matrix difference {e['matrix_difference']:.2e}",
              f"  {'#':>3} {'Drake':>26} {'analytic':>26}"]
@@ -228,28 +247,41 @@ def format_report(r):
 
 
 def _format_twin(t):
-    lines = ["  The twin's sampled, delayed loop:"]
-    d = t.get("delay")
-    if d:
-        lines.append(f"    loop delay {1e3 * d['loop_delay_s']:.1f} ms ({d['loop_delay_periods']} periods "
-                     f"of {1e3 * d['control_period_s']:g} ms): predicted spectral radius "
-                     f"{d['predicted_spectral_radius']:.6f}")
-        lines.append(f"    largest delay kept stable (exact discretisation of the error system): "
-                     + (f"{d['largest_stable_delay_s']:.3f} s ({d['largest_stable_delay_periods']} "
-                        f"periods; spectral radius {d['spectral_radius_there']:.6f}, one period "
-                        f"beyond {d['spectral_radius_one_period_beyond']:.6f})"
-                        if d["largest_stable_delay_s"] is not None else "none (unstable at 0)"))
+    lines = []
     g = t["drake"]
     if not g["applies"]:
-        lines.append(f"    Drake's linearisation does not apply: {g['reason']}")
+        lines.append(f"  The twin's loop: Drake's linearisation does not apply: {g['reason']}")
     else:
-        lines.append(f"    Drake's linearisation of the discrete-time loop ({g['method']}, "
-                     f"{g['states']} states): spectral radius {g['spectral_radius']:.6f}, "
-                     f"{'stable' if g['stable'] else 'UNSTABLE'}, slowest rate "
-                     f"{g['slowest_rate_per_s']:.4f} 1/s, held posture "
-                     f"{g['equilibrium_offset_rad']:.4f} rad off")
+        m = g["largest_stable_command_latency_s"]
+        margin = ("stable at every latency" if g["stable_at_every_latency"] else
+                  "none (unstable at 0)" if m is None else
+                  f"{m:.3f} s ({g['largest_stable_command_latency_periods']} "
+                  f"periods; the roots cross at {g['crossing_frequency_rad_s']:.3f} rad/s)")
+        lines += [f"  The twin's loop as run simulates it, linearised by Drake at the held "
+                  f"posture ({g['states']} states, {g['equilibrium_offset_rad']:.4f} rad off "
+                  "home):",
+                  f"    at its command latency {1e3 * g['command_latency_s']:.1f} ms (plus "
+                  f"{1e3 * g['measurement_age_s']:.1f} ms measurement age): spectral radius "
+                  f"{g['spectral_radius']:.6f}, {'stable' if g['stable'] else 'UNSTABLE'}, "
+                  f"slowest rate {g['slowest_rate_per_s']:.4f} 1/s",
+                  f"    delay margin (largest command latency kept stable): {margin}"]
         if g["left_out"]:
             lines.append("    left out of the linearisation: " + "; ".join(g["left_out"]))
+        for c in g.get("simulated_check", []):
+            speeds = ", ".join(f"{v:.3g}" for v in c["largest_speed_by_span"])
+            lines.append(f"    simulated at {c['factor']:g} x the margin "
+                         f"({1e3 * c['latency_s']:.0f} ms), through the task and holding after "
+                         f"it: the motion {c['verdict']} (largest joint speed by span of the "
+                         f"hold {speeds} rad/s; {c['status']})")
+    d = t.get("error_system_delay")
+    if d:
+        lines.append(f"  The nominal error system sampled at {1e3 * d['control_period_s']:g} ms "
+                     "with a pure loop delay (no lag, filter, friction or model error):")
+        lines.append(f"    at the loop delay {1e3 * d['loop_delay_s']:.1f} ms "
+                     f"({d['loop_delay_periods']} periods): spectral radius "
+                     f"{d['predicted_spectral_radius']:.6f}; largest loop delay kept stable: "
+                     + (f"{d['largest_stable_delay_s']:.3f} s"
+                        if d["largest_stable_delay_s"] is not None else "none (unstable at 0)"))
     return lines
 
 

@@ -21,6 +21,12 @@ def load_game(path):
     text = read_text(path, "--game")
     try:
         data = yaml.safe_load(text)
+    except yaml.constructor.ConstructorError as exc:
+        mark = exc.problem_mark
+        tag = (exc.problem or "").partition("tag ")[2].strip("'")
+        raise ConfigError(f"--game {path}: the type tag {tag} at line {mark.line + 1} belongs "
+                          "to a scenario file, not a game file (A, B, Q, R, allow_indefinite); "
+                          "for a scenario's game use baxter-nash stability --config") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark else ""

@@ -1,19 +1,24 @@
 """Controllers compared on the same scenario and seed: the ideal arm and, when the
 scenario has a hardware section, the twin; and each linear-feedback design's margins.
 
-A comparison file has a `base:` scenario (every scenario field; its `controller:` is
-not used), a list `controllers:` of tagged controllers and optional `labels:` for the
-tables, as a campaign file has.
+A comparison file has a `base:` scenario (every scenario field but `controller:`, which
+is refused: the list says what runs), a list `controllers:` of tagged controllers and
+optional `labels:` for the tables, as a campaign file has. The worlds: the ideal arm
+exactly modelled; the ideal arm with the base's plant error, when it has one; the twin,
+when the base has a hardware effect.
 """
 
 import csv
 import dataclasses
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from baxter_nash.analysis import sampled
+from baxter_nash.analysis.alpha_choice import SETTLE_TIME_S
 
-from baxter_nash.diagrams.config.yaml_schema import ConfigError, load_typed, read_text
+from baxter_nash.diagrams.config.yaml_schema import (ConfigError, dump_typed, load_typed,
+                                                    mapping_keys, read_text)
 from baxter_nash.diagrams.controllers import (Controller, InverseDynamicsPD, Nash, NashIntegral,
                                               PDGravity, TeamLQR, label_of)
 from baxter_nash.diagrams.loop.closed_loop import controller_model_plant
@@ -22,7 +27,8 @@ from baxter_nash.diagrams.run.simulate import ideal_of, simulate
 from baxter_nash.diagrams.scenario import Scenario
 from baxter_nash.diagrams.stability import equilibrium as eq
 
-COLUMNS = ("controller", "world", "tracking_error_rms_rad", "tracking_error_max_rad",
+COLUMNS = ("controller", "world", "tracking_error_rms_after_settling_max_rad",
+           "tracking_error_rms_max_rad", "tracking_error_max_rad",
            "final_error_max_rad", "peak_torque_nm", "control_energy", "cost_1", "cost_2",
            "time_saturated_s", "stable")
 
@@ -50,6 +56,10 @@ class Comparison:
         for k, c in enumerate(self.controllers):
             c.validate(f"controllers[{k}]", self.base.n_joints)
         self.base.validate()
+        if self.base.duration <= SETTLE_TIME_S:
+            raise ConfigError(f"base.duration: {self.base.duration:g} is invalid; a comparison "
+                              f"ranks the RMS error after settling (from {SETTLE_TIME_S:g} s), "
+                              f"so make it longer than {SETTLE_TIME_S:g} s")
         return self
 
     def names(self):
@@ -58,13 +68,21 @@ class Comparison:
 
 def load_comparison(filename):
     text = read_text(filename)
+    line = mapping_keys(text, ("base",)).get("controller")
+    if line is not None:
+        raise ConfigError(f"base.controller: a comparison runs each of its controllers: list, "
+                          f"not the base's (line {line}); move it into controllers:")
     cmp = load_typed(Comparison, text, Comparison(), f"comparison {filename}")
     return cmp.validate()
 
 
-def _worlds(comparison):
+def worlds_of(comparison):
+    """[(name, scenario)]: the exact ideal arm, the ideal arm with the plant error (if
+    any), the twin (if any hardware effect)."""
     base = comparison.base
     worlds = [("ideal", ideal_of(base))]
+    if base.hardware.is_ideal and not base.exact_model:
+        worlds.append(("plant error", base))
     if not base.hardware.is_ideal:
         worlds.append(("twin", base))
     return worlds
@@ -75,7 +93,9 @@ def row_of(name, world, metrics):
     r = table_row(metrics)
     cost = r["cost_final"] or [None, None]
     return dict(controller=name, world=world,
-                tracking_error_rms_rad=r["tracking_error_rms_after_settling_max_rad"],
+                tracking_error_rms_after_settling_max_rad=r[
+                    "tracking_error_rms_after_settling_max_rad"],
+                tracking_error_rms_max_rad=r["tracking_error_rms_max_rad"],
                 tracking_error_max_rad=r["tracking_error_max_rad"],
                 final_error_max_rad=r["final_error_max_rad"],
                 peak_torque_nm=r["peak_torque_max_nm"],
@@ -87,7 +107,7 @@ def row_of(name, world, metrics):
 def run_comparison(comparison, progress=None):
     """(rows, runs): one row per controller and world, and the runs by (name, world)."""
     rows, runs = [], {}
-    for world, scenario in _worlds(comparison):
+    for world, scenario in worlds_of(comparison):
         for name, controller in zip(comparison.names(), comparison.controllers):
             run = simulate(dataclasses.replace(scenario, controller=controller))
             runs[(name, world)] = run
@@ -108,9 +128,16 @@ def margins_of(controller, scenario, delay=True):
             out[f"{key}_max{suffix}"] = value if bracketed else None
     if delay:
         design = controller.design(controller_model_plant(exact), exact.duration)
-        out["delay_margin_s"] = (None if design is None else
-                                 sampled.continuous_delay_margin(design.A, design.B, design.K))
+        out["design_delay_margin_s"] = (None if design is None else
+                                        sampled.continuous_delay_margin(design.A, design.B,
+                                                                        design.K))
     return out
+
+
+MARGINS_MODEL = ("model errors: Drake's linearisation of the ideal arm (continuous) at the "
+                 "held posture, its masses scaled or a payload added; design_delay_margin_s: "
+                 "the design's linear error system (continuous, exact model) with a pure "
+                 "delay, not the twin's loop (for that, `baxter-nash stability` on the twin)")
 
 
 def write_csv(rows, path):
@@ -140,11 +167,11 @@ def markdown(rows, columns=COLUMNS):
 
 def margins_markdown(margins):
     cols = ("controller", "mass_scale_max", "payload_kg_max", "mass_scale_max_within_sag",
-            "payload_kg_max_within_sag", "delay_margin_s")
+            "payload_kg_max_within_sag", "design_delay_margin_s")
     rows = [dict(controller=name, **m) for name, m in margins.items()]
     return markdown(rows, cols) + ("\n\n(None: stable up to the search bound, x64 mass or "
                                    "200 kg; the within-sag margins keep the held posture "
-                                   f"within {eq.SAG_RAD} rad of q_des)")
+                                   f"within {eq.SAG_RAD} rad of q_des. Models: {MARGINS_MODEL}.)")
 
 
 def write_outputs(comparison, rows, runs, out_dir, margins=None):
@@ -154,9 +181,16 @@ def write_outputs(comparison, rows, runs, out_dir, margins=None):
     paths = [write_csv(rows, out / "comparison.csv")]
     text = "# Controllers compared\n\n" + markdown(rows) + "\n"
     if margins:
-        text += "\n## Margins on the ideal arm (linearised, Drake)\n\n" + margins_markdown(margins) + "\n"
+        text += ("\n## Margins of each design (model errors on the ideal arm, Drake; delay of "
+                 "the design model)\n\n" + margins_markdown(margins) + "\n")
     (out / "comparison.md").write_text(text)
-    paths.append(out / "comparison.md")
+    (out / "config.yaml").write_text(dump_typed(comparison))
+    paths += [out / "comparison.md", out / "config.yaml"]
+    if margins:
+        (out / "margins.json").write_text(json.dumps(
+            dict(schema="baxter-nash/compare-margins/1", models=MARGINS_MODEL,
+                 sag_limit_rad=eq.SAG_RAD, controllers=margins), indent=1) + "\n")
+        paths.append(out / "margins.json")
     paths += make_comparison_figures(comparison, rows, runs, out / "figures")
     return paths
 

@@ -8,15 +8,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from baxter_nash.diagrams.run.figures import _joint_panels, _save  # noqa: E402
+from baxter_nash.diagrams.run.figures import _joint_panels, _save, joint_legend  # noqa: E402
 from baxter_nash.diagrams.run.metrics import applied_torque  # noqa: E402
 
-BAR_COLUMNS = (("tracking_error_rms_rad", "RMS error after 5 s [rad]", "log"),
+WORLD_TITLES = {"ideal": "the ideal arm, exactly modelled",
+                "plant error": "the ideal arm with the plant error",
+                "twin": "the twin"}
+BAR_COLUMNS = (("tracking_error_rms_after_settling_max_rad", "RMS error after 5 s [rad]", "log"),
                ("final_error_max_rad", "final error [rad]", "log"),
                ("peak_torque_nm", "peak torque [N m]", "linear"))
 
 
-def _overlay(path, title, ylabel, names, runs, world, series):
+def _overlay(path, title, ylabel, names, runs, world, series, limits=None):
     fig, ax = _joint_panels(title, ylabel)
     for name in names:
         run = runs.get((name, world))
@@ -25,8 +28,17 @@ def _overlay(path, title, ylabel, names, runs, world, series):
         y = series(run)
         for k in range(len(ax)):
             ax[k].plot(run.t, y[:, k], lw=1.0, label=name)
-    ax[0].legend(loc="best", fontsize=7)
+    if limits is not None:
+        for k in range(len(ax)):
+            for s in (-1, 1):
+                ax[k].axhline(s * limits[k], color="k", ls=":", lw=1,
+                              label="effort limit" if s == 1 else None)
+    joint_legend(fig, ax)
     return _save(fig, path)
+
+
+def _slug(world):
+    return world.replace(" ", "_")
 
 
 def _bars(path, rows, names, worlds):
@@ -37,13 +49,14 @@ def _bars(path, rows, names, worlds):
         for j, world in enumerate(worlds):
             values = [next((r[column] for r in rows if r["controller"] == n and r["world"] == world),
                            None) for n in names]
-            ax.bar(x + j * width, [np.nan if v is None else v for v in values], width, label=world)
+            heights = [np.nan if v is None or (scale == "log" and v <= 0) else v for v in values]
+            ax.bar(x + j * width, heights, width, label=world)
         ax.set_xticks(x + 0.4 - width / 2)
         ax.set_xticklabels(names, rotation=35, ha="right", fontsize=7)
         ax.set_yscale(scale)
         ax.set_title(title)
         ax.grid(alpha=0.3, axis="y")
-    axes[0].legend(loc="best")
+    axes[-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     return _save(fig, path)
 
 
@@ -51,13 +64,16 @@ def make_comparison_figures(comparison, rows, runs, out_dir):
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = comparison.names()
-    worlds = sorted({r["world"] for r in rows}, key=["ideal", "twin"].index)
+    worlds = sorted({r["world"] for r in rows}, key=list(WORLD_TITLES).index)
     paths = []
     for world in worlds:
-        paths.append(_overlay(out / f"errors_{world}.png",
-                              f"Tracking errors e1 = q_des - q, {world}", "e1 [rad]", names, runs,
-                              world, lambda r: r.e1))
-        paths.append(_overlay(out / f"torques_{world}.png", f"Joint torques, {world}",
-                              "tau [N m]", names, runs, world, applied_torque))
+        first = next(run for (name, w), run in runs.items() if w == world)
+        limits = first.loop.limits["effort"]
+        paths.append(_overlay(out / f"errors_{_slug(world)}.png",
+                              f"Tracking errors e1 = q_des - q, {WORLD_TITLES[world]}", "e1 [rad]",
+                              names, runs, world, lambda r: r.e1))
+        paths.append(_overlay(out / f"torques_{_slug(world)}.png",
+                              f"Torques reaching the arm (tau_applied), {WORLD_TITLES[world]}",
+                              "tau [N m]", names, runs, world, applied_torque, limits))
     paths.append(_bars(out / "summary.png", rows, names, worlds))
     return paths

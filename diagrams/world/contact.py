@@ -54,6 +54,7 @@ class Grasp:
     dwell_s: float = 1.0
     hold_after_lift_s: float = 0.0
     drop_distance_m: float = 0.02
+    place_tolerance_m: float = 0.01
 
     def validate(self, prefix="grasp"):
         check_number(f"{prefix}.finger_force_n", self.finger_force_n, 0.0,
@@ -63,6 +64,7 @@ class Grasp:
         check_number(f"{prefix}.hold_after_lift_s", self.hold_after_lift_s, 0.0, 30.0,
                      low_open=False)
         check_number(f"{prefix}.drop_distance_m", self.drop_distance_m, 0.0, 1.0)
+        check_number(f"{prefix}.place_tolerance_m", self.place_tolerance_m, 0.0, 1.0)
         return self
 
 
@@ -209,6 +211,36 @@ def contact_metrics(result):
         **_carried(result.t, X_WT, X_WB, plan, loop.scenario.world.grasp.drop_distance_m))
 
 
+def task_failures(block, grasp, plan, run_end):
+    """[(time, why)] of each way the pick-and-place failed, earliest first ([]: done)."""
+    found = []
+    if run_end < plan.release_end:
+        found.append((run_end, f"the run ended at {run_end:g} s, before the arm left the "
+                               f"place at {plan.release_end:g} s (raise duration)"))
+    if not block["grasped"] and run_end >= plan.grasp_end:
+        found.append((plan.grasp_end, "the fingers closed beside the block (not grasped)"))
+    if block["block_dropped"]:
+        found.append((block["dropped_at_s"], f"the block was dropped at "
+                                             f"{block['dropped_at_s']:.3f} s"))
+    if block["touched_obstacle"]:
+        found.append((block["obstacle_contact_s"], "the obstacle was touched at "
+                                                   f"{block['obstacle_contact_s']:.3f} s"))
+    if block["distance_to_marker_m"] > grasp.place_tolerance_m and run_end >= plan.release_end:
+        found.append((run_end, f"the block ended {1e3 * block['distance_to_marker_m']:.1f} mm "
+                               f"from the marker (tolerance {1e3 * grasp.place_tolerance_m:g} mm)"))
+    return sorted(found, key=lambda f: f[0])
+
+
+def task_summary(block):
+    """The task's outcome in one line."""
+    grip = "grasped" if block["grasped"] else "not grasped"
+    drop = f"dropped at {block['dropped_at_s']:.3f} s" if block["block_dropped"] else "not dropped"
+    obstacle = (f"obstacle touched at {block['obstacle_contact_s']:.3f} s"
+                if block["touched_obstacle"] else "obstacle untouched")
+    return (f"block {grip}, {drop}, {obstacle}, ends {1e3 * block['distance_to_marker_m']:.1f} "
+            "mm from the marker")
+
+
 @dataclass
 class Contact:
     """`world: !Contact {grasp: ...}`: the gripper on the arm, the free block and the grasp
@@ -256,6 +288,17 @@ class Contact:
 
     def metrics(self, result):
         return {"block": contact_metrics(result)} if "block_state" in result.series else {}
+
+    def task_status(self, metrics, result):
+        """("task_failed", time, detail) of a pick-and-place not done, or None."""
+        block = metrics.get("block")
+        if block is None or result.loop.plan is None:
+            return None
+        run_end = float(result.t[-1]) if len(result.t) else 0.0
+        failures = task_failures(block, self.grasp, result.loop.plan, run_end)
+        if not failures:
+            return None
+        return "task_failed", float(failures[0][0]), "; ".join(why for _, why in failures)
 
     def welded_counterpart(self, scenario):
         """The welded world whose arm carries the gripper as one rigid body (fingers on

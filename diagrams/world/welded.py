@@ -72,6 +72,10 @@ class Welded:
         """The task's own metrics (none here: the tracking metrics say it all)."""
         return {}
 
+    def task_status(self, metrics, result):
+        """The task cannot fail but by the tracking: None."""
+        return None
+
     def welded_counterpart(self, scenario):
         """The scenario on a continuous plant, without hardware: linearisable."""
         return dataclasses.replace(scenario, hardware=Hardware(),

@@ -372,6 +372,64 @@ def cmd_compare(args):
     return EXIT_OK
 
 
+def cmd_excite(args):
+    import json
+    from baxter_nash.diagrams.identification import excite
+    from baxter_nash.diagrams.identification.log import write_log
+    from baxter_nash.diagrams.run.output_dir import StagedOutput
+
+    _check_positive("--length", args.length)
+    cfg = _scenario(args)
+    out = _default_out(args.out, f"{_config_name(args.config)}-excitation")
+    with StagedOutput(out, args.overwrite) as staged:
+        traj, report = excite.excitation_trajectory(args.length, cfg.seed)
+        print(f"baxter-nash excite: {report['waypoints']} waypoints over "
+              f"{report['duration_s']:.1f} s, peak speed {100 * report['peak_speed_fraction']:.0f} "
+              f"% and nominal torque {100 * report['peak_torque_fraction']:.0f} % of the limits, "
+              f"regressor condition number {report['regressor_condition_number']:.2f}",
+              flush=True)
+        excite.write_trajectory(traj, staged.stage / "excitation.csv")
+        if not args.no_run:
+            print(f"  running it: {label_of_config(cfg)}", flush=True)
+            write_log(excite.logged_excitation(cfg, traj), staged.stage / "log.csv")
+        (staged.stage / "excitation.json").write_text(json.dumps(report, indent=1) + "\n")
+        staged.commit()
+    print(f"wrote {staged.target}: excitation.csv, excitation.json"
+          + ("" if args.no_run else ", log.csv"))
+    return EXIT_OK
+
+
+def cmd_identify(args):
+    import json
+    from baxter_nash import models
+    from baxter_nash.diagrams.identification.fit import hardware_yaml, identify
+    from baxter_nash.diagrams.identification.log import read_log
+    from baxter_nash.diagrams.run.output_dir import StagedOutput
+
+    log = read_log(args.log, models.ARM.joint_names)
+    out = _default_out(args.out, f"{_config_name(args.log)}-identified")
+    with StagedOutput(out, args.overwrite) as staged:
+        print(f"baxter-nash identify: {log.t.size} samples at {1.0 / log.period_s:g} Hz",
+              flush=True)
+        report, hardware = identify(log)
+        (staged.stage / "identification.json").write_text(json.dumps(report, indent=1) + "\n")
+        (staged.stage / "identified.yaml").write_text(hardware_yaml(hardware, args.log))
+        staged.commit()
+    lo, hi = report["coulomb_friction_95"]
+    print(f"  {'joint':>6} {'Coulomb [N m] (95 %)':>28} {'viscous [N m s]':>16}")
+    for k, name in enumerate(models.ARM.short_names):
+        print(f"  {name:>6} {report['coulomb_friction_nm'][k]:>9.4f} [{lo[k]:.4f}, {hi[k]:.4f}]"
+              f" {report['viscous_friction_nms'][k]:>12.4f}")
+    g = report["gravity_model_error"]
+    print(f"  gravity model error {'not identified' if g is None else f'{g:.4f}'}, command "
+          f"latency {1e3 * report['command_latency_s']:.1f} ms, torque bandwidth "
+          f"{report['torque_bandwidth_hz'] or 0:.1f} Hz, encoder ticks {report['encoder_ticks']}, "
+          f"position noise {report['position_noise_rad']:.2e} rad, regressor condition "
+          f"number {report['regressor_condition_number']:.2f}")
+    print(f"wrote {staged.target}: identified.yaml (run --config it), identification.json")
+    return EXIT_OK
+
+
 def cmd_schema(args):
     from baxter_nash.diagrams.scenario import schema_reference
     sys.stdout.write(schema_reference())
@@ -507,6 +565,22 @@ def build_parser():
         add(sub)
     p = sub.add_parser("info", help="summary of the arm model")
     p.set_defaults(func=cmd_info)
+    p = sub.add_parser("excite", help="an excitation trajectory for identification, run "
+                                      "on the scenario's arm and logged as a robot would")
+    p.add_argument("--config", help="scenario YAML file: its arm, hardware and controller "
+                                    "run the excitation (a tracking controller)")
+    p.add_argument("--set", action="append", metavar="YAML", help="a YAML override")
+    p.add_argument("--seed", type=int, help="seed of the waypoints (and of the twin)")
+    p.add_argument("--length", type=float, default=60.0, metavar="SECONDS",
+                   help="the excitation's length (default 60 s)")
+    p.add_argument("--no-run", action="store_true", help="only write the trajectory")
+    _output_options(p, None, "directory (default outputs/<config name>-excitation)")
+    p.set_defaults(func=cmd_excite)
+    p = sub.add_parser("identify", help="fit the hardware levels (friction, gravity model, "
+                                        "latency) from a joint-state log")
+    p.add_argument("log", help="joint-state CSV (README, Calibration)")
+    _output_options(p, None, "directory (default outputs/<log name>-identified)")
+    p.set_defaults(func=cmd_identify)
     p = sub.add_parser("schema", help="every scenario field with its default, and each "
                                       "choice of the controller and world slots (YAML)")
     p.set_defaults(func=cmd_schema)

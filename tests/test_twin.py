@@ -75,15 +75,35 @@ def test_encoders_report_whole_ticks_below_the_true_position(measured):
     run = diagrams.simulate(Scenario(duration=0.5, log_period=0.001, hardware=hw,
                                      plant_config=discrete(0.001)))
     step = 2 * np.pi / ticks
-    q_meas = run.series["measured_state"][1:, :7]    # from the first read on
+    q_meas = run.series["measured_state"][:, :7]     # every sample, the first included
     counts = q_meas / step
     measured("max distance of a reading from a whole tick (ticks)",
              np.max(np.abs(counts - np.round(counts))))
     assert np.max(np.abs(counts - np.round(counts))) < 1e-9
-    # RotaryEncoders floors: the reading is the true position of the sample before
-    # (the sensor read), rounded down to a whole tick.
-    below = run.q[:-1] - q_meas
+    # RotaryEncoders floors: the first reading is the start rounded down, every later one
+    # the true position of the sample before (the sensor read), rounded down.
+    assert np.all(run.q[0] - q_meas[0] >= -1e-12) and np.all(run.q[0] - q_meas[0] < step)
+    below = run.q[:-1] - q_meas[1:]
     assert np.all(below >= -1e-12) and np.all(below < step)
+
+
+def test_noise_acts_before_the_encoders(measured):
+    """With noise, backlash and encoders (the twin's chain), every logged reading is still
+    a whole tick, and the noise makes a resting joint's reading jitter across ticks."""
+    ticks = 16384
+    hw = Hardware(gravity_compensation="robot", control_rate_hz=1000.0, sensor_rate_hz=1000.0,
+                  encoder_ticks=ticks, position_noise_rad=2e-4, backlash_rad=[0.0017] * 7,
+                  velocity_filter_hz=40.0)
+    run = hold(Scenario(duration=1.0, log_period=0.001, seed=5, hardware=hw,
+                        plant_config=discrete(0.001)),
+               x0=np.concatenate([models.ARM.home, np.zeros(7)]))
+    counts = run.series["measured_state"][:, :7] / (2 * np.pi / ticks)
+    off = np.max(np.abs(counts - np.round(counts)))
+    measured("max distance of a reading from a whole tick, with noise (ticks)", off)
+    assert off < 1e-9
+    distinct = [len(np.unique(np.round(counts[:, k]))) for k in range(7)]
+    measured("distinct ticks read per joint over 1 s at rest", distinct)
+    assert min(distinct) >= 3          # sigma = 0.52 ticks: the reading crosses ticks
 
 
 def _noise_floor(sigma):

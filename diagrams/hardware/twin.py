@@ -198,8 +198,9 @@ def add_friction(builder, hardware, state, plant, arm, plant_step, names, q0):
 
 
 def _sensed_positions(builder, hardware, state, n, q0):
-    """The positions as the sensors see them, before sampling: through the backlash,
-    quantised by the encoders, plus noise."""
+    """The positions as the sensors see them, before sampling: through the backlash, plus
+    noise, quantised by the encoders (so every reading is a whole tick, and the noise
+    makes it jitter across ticks)."""
     split = builder.AddNamedSystem("true_state", Demultiplexer([n, n]))
     builder.Connect(state, split.get_input_port())
     q = split.get_output_port(0)
@@ -209,10 +210,6 @@ def _sensed_positions(builder, hardware, state, n, q0):
             0.5 * np.asarray(hardware.backlash_rad), h, q0))
         builder.Connect(q, play.position)
         q = play.sensed_position
-    if hardware.encoder_ticks:
-        enc = builder.AddNamedSystem("encoders", RotaryEncoders([hardware.encoder_ticks] * n))
-        builder.Connect(q, enc.get_input_port())
-        q = enc.get_output_port()
     if hardware.position_noise_rad:
         noise = builder.AddNamedSystem("position_noise", RandomSource(
             RandomDistribution.kGaussian, n, h))
@@ -222,7 +219,20 @@ def _sensed_positions(builder, hardware, state, n, q0):
         builder.Connect(q, total.get_input_port(0))
         builder.Connect(sigma.get_output_port(), total.get_input_port(1))
         q = total.get_output_port()
+    if hardware.encoder_ticks:
+        enc = builder.AddNamedSystem("encoders", RotaryEncoders([hardware.encoder_ticks] * n))
+        builder.Connect(q, enc.get_input_port())
+        q = enc.get_output_port()
     return q
+
+
+def on_encoder_grid(q, ticks):
+    """q as encoders of `ticks` per revolution read it (RotaryEncoders floors to a whole
+    tick); q itself when ticks is 0."""
+    if not ticks:
+        return np.asarray(q, dtype=float)
+    step = 2.0 * math.pi / ticks
+    return np.floor(np.asarray(q, dtype=float) / step) * step
 
 
 def velocity_filter(cutoff_hz, n, period):
@@ -235,19 +245,21 @@ def velocity_filter(cutoff_hz, n, period):
 
 
 def set_sensors_at_rest(sensors, context, x0):
-    """The sensors' memories as if the arm had rested at x0 before: the sample holds q0,
-    the derivative's history is q0 twice, the latency queue holds [q0; 0] (a
-    ZeroOrderHold's state is its held value; a DiscreteTimeDelay's its queue)."""
-    sample, derivative, delay = sensors
+    """The sensors' memories as if the arm had rested at x0 before: the sample holds q0
+    as the encoders read it, the derivative's history is that twice, the latency queue
+    holds [it; 0] (a ZeroOrderHold's state is its held value; a DiscreteTimeDelay's its
+    queue)."""
+    sample, derivative, delay, ticks = sensors
     n = x0.size // 2
-    sample.SetVectorState(sample.GetMyMutableContextFromRoot(context), x0[:n])
+    q0 = on_encoder_grid(x0[:n], ticks)
+    sample.SetVectorState(sample.GetMyMutableContextFromRoot(context), q0)
     ctx = derivative.GetMyMutableContextFromRoot(context)
-    ctx.SetDiscreteState(0, x0[:n])
-    ctx.SetDiscreteState(1, x0[:n])
+    ctx.SetDiscreteState(0, q0)
+    ctx.SetDiscreteState(1, q0)
     if delay is not None:
         ctx = delay.GetMyMutableContextFromRoot(context)
         size = ctx.get_discrete_state(0).size()
-        rest = np.concatenate([x0[:n], np.zeros(n)])
+        rest = np.concatenate([q0, np.zeros(n)])
         ctx.SetDiscreteState(0, np.tile(rest, size // rest.size))
 
 
@@ -278,7 +290,7 @@ def add_sensing(builder, hardware, state, n, q0):
         builder.AddNamedSystem("sensor_latency", delay)
         builder.Connect(out, delay.get_input_port())
         out = delay.get_output_port()
-    return out, (sample, derivative, delay)
+    return out, (sample, derivative, delay, hardware.encoder_ticks)
 
 
 @dataclass

@@ -1,0 +1,93 @@
+"""The hardware levels of a joint-state log (analysis.identification), as a report and as
+the `hardware:` section that `run` reads.
+
+Fitted: per joint Coulomb and viscous friction (beyond the URDF's damping), the robot
+gravity model's error, the command latency and the actuators' torque bandwidth; read
+off the log: the joint-state rate, the encoders' ticks and the position noise. Not
+identifiable from these signals and so left out of the section (the report says so):
+backlash, the velocity filter, the link perturbation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from baxter_nash import models
+from baxter_nash.analysis import identification as ident
+
+from baxter_nash.diagrams.hardware import Hardware
+from baxter_nash.diagrams.identification.excite import nominal_plant, rigid_terms
+
+FRICTION_DECIMATION = 5          # the friction fit on every 5th sample (smoothed anyway)
+DERIVATIVE_WINDOW_S = 0.2        # the positions smoothed as the torque and regressor are
+FIT_WINDOW_S = 0.2               # the filter applied alike to torque and regressor
+SATURATION_FRACTION = 0.98
+
+
+def _friction_gravity(log, plant, lim):
+    q_s, v_s, a_s = ident.smoothed(log.t, log.q, window_s=DERIVATIVE_WINDOW_S)
+    pick = slice(None, None, FRICTION_DECIMATION)
+    h = FRICTION_DECIMATION * log.period_s
+    rigid, _ = rigid_terms(plant, q_s[pick], v_s[pick], a_s[pick])
+    fit = ident.fit_friction_gravity(log.effort_measured[pick], v_s[pick], rigid,
+                                     log.gravity_model_effort[pick], lim["damping"],
+                                     lags=max(1, int(FIT_WINDOW_S / h)),
+                                     smooth=ident.savgol_smoother(h, FIT_WINDOW_S))
+    return fit, ident.smoothed(log.t, log.q)[0]
+
+
+def identify(log):
+    """(report dict, Hardware): every level of the module docstring with its 95 % interval."""
+    plant, arm = nominal_plant()
+    lim = models.arm_limits(plant, arm)
+    fit, q_s = _friction_gravity(log, plant, lim)
+    h = log.period_s
+    demanded = log.effort_commanded + log.gravity_model_effort
+    valid = np.all(np.abs(demanded) < SATURATION_FRACTION * lim["effort"], axis=1)
+    lat = ident.fit_latency(log.effort_measured, log.effort_commanded, log.gravity_model_effort,
+                            h, valid=valid)
+    ticks = ident.encoder_ticks(log.q)
+    noise = ident.position_noise(log.q, q_s, ticks)
+    iv = fit.intervals()
+    gravity_known = bool(np.any(log.gravity_model_effort))
+    rate = round(1.0 / h, 6)
+    hardware = Hardware(
+        control_rate_hz=rate, command_latency_s=lat.periods / rate,
+        gravity_compensation="robot" if gravity_known else "suppressed",
+        gravity_model_error=float(fit.gravity_model_error) if gravity_known else 0.0,
+        saturation=True,
+        torque_bandwidth_hz=0.0 if not np.isfinite(lat.bandwidth_hz) else float(lat.bandwidth_hz),
+        coulomb_friction_nm=[float(max(c, 0.0)) for c in fit.coulomb_nm],
+        viscous_friction_nms=[float(max(c, 0.0)) for c in fit.viscous_nms],
+        sensor_rate_hz=rate, encoder_ticks=ticks,
+        position_noise_rad=float(noise))
+    report = dict(
+        schema="baxter-nash/identification/1",
+        joints=list(log.joints), samples=int(log.t.size), period_s=h,
+        coulomb_friction_nm=fit.coulomb_nm.tolist(),
+        coulomb_friction_95=[iv["coulomb_nm"][0].tolist(), iv["coulomb_nm"][1].tolist()],
+        viscous_friction_nms=fit.viscous_nms.tolist(),
+        viscous_friction_95=[iv["viscous_nms"][0].tolist(), iv["viscous_nms"][1].tolist()],
+        gravity_model_error=fit.gravity_model_error if gravity_known else None,
+        gravity_model_error_95=list(iv["gravity_model_error"]) if gravity_known else None,
+        inertia_scale=fit.inertia_scale.tolist(),
+        command_latency_s=lat.latency_s, command_latency_periods=lat.periods,
+        torque_bandwidth_hz=lat.bandwidth_hz if np.isfinite(lat.bandwidth_hz) else None,
+        encoder_ticks=ticks, position_noise_rad=noise,
+        regressor_condition_number=fit.condition_number,
+        friction_fit_residual_rms_nm=fit.residual_rms_nm, friction_fit_samples=fit.samples,
+        not_identified=["backlash_rad", "velocity_filter_hz", "plant.link_perturbation"],
+        note="Coulomb and viscous friction beyond the URDF damping, per joint; the robot "
+             "gravity model's relative error; latency from the commanded to the measured "
+             "effort; intervals are 95 % (Newey-West)")
+    return report, hardware
+
+
+def hardware_yaml(hardware, source):
+    """The identified section as a scenario file that `run --config` reads (merge it
+    with a scenario by --set, or copy it in)."""
+    from baxter_nash.diagrams.config.yaml_schema import dump_typed
+    body = "".join(f"  {line}\n" for line in dump_typed(hardware).splitlines())
+    return (f"# Identified by baxter-nash identify from {source}; not identified (kept at\n"
+            "# their defaults): backlash_rad, velocity_filter_hz, plant.link_perturbation.\n"
+            f"hardware:\n{body}")

@@ -261,9 +261,10 @@ def _campaign_interrupted(exc, plan, out):
 def _campaign_report(plan, result, out):
     from baxter_nash.diagrams.campaign.summary import outcome_table
     for t in outcome_table(plan, result.rows):
+        task = f", {t['task_failed']} failed the task" if t["task_failed"] else ""
         print(f"  {t['controller']}: {t['ok']} / {t['runs']} ok, {t['within']} within "
               f"{plan.campaign.tolerance_rad:g} rad, {t['unstable']} unstable, {t['limits']} "
-              f"left the limits, {t['error']} errors")
+              f"left the limits{task}, {t['error']} errors")
     print(f"wrote {out}: results.parquet, summary.md, figures/ ({result.ran} runs in "
           f"{result.wall_time_s:.1f} s)")
     if any(r["status"] == "error" for r in result.rows):

@@ -7,8 +7,9 @@ the 95 % intervals' coverage, as JSON (README, Calibration).
 import argparse
 import json
 import warnings
+from pathlib import Path
 
-from baxter_nash.diagrams.identification.accuracy import one_seed, summary
+from baxter_nash.diagrams.identification.accuracy import one_seed, reproduction, summary
 from baxter_nash.diagrams.scenario import load_scenario
 
 
@@ -21,12 +22,18 @@ def main():
     args = ap.parse_args()
     warnings.simplefilter("ignore")
     scenario = load_scenario(args.config)
-    reports = []
+    reports, identified = [], None
     for seed in range(1, args.seeds + 1):
-        reports.append(one_seed(scenario, seed, args.length))
+        report, hardware = one_seed(scenario, seed, args.length)
+        reports.append(report)
+        identified = identified or hardware
         print(f"seed {seed}: Coulomb {[round(c, 4) for c in reports[-1]['coulomb_friction_nm']]}",
               flush=True)
-    result = dict(summary(scenario, reports), reports=reports)
+    true, found = reproduction(scenario, identified)
+    result = dict(summary(scenario, reports), reproduction=dict(
+        note="the scenario's twin run against the same with seed 1's identified hardware",
+        true=true, identified=found), reports=reports)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(result, f, indent=1)
     print(json.dumps({k: v for k, v in result.items() if k != "reports"}, indent=1))

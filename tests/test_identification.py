@@ -112,3 +112,14 @@ def test_the_log_layout_is_checked(tmp_path, capsys):
     assert code == cli.EXIT_USAGE and len(err) == 1
     assert err[0].startswith("baxter-nash identify: error: LOG: ") and "no column" in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_the_friction_level_scales_as_one_field():
+    from baxter_nash.diagrams.config.yaml_schema import ConfigError
+    from baxter_nash.diagrams.hardware import Hardware
+    hw = Hardware(coulomb_friction_nm=[0.1] * 7, viscous_friction_nms=[0.2] * 7,
+                  friction_scale=2.5)
+    assert hw.coulomb == [0.25] * 7 and hw.viscous == [0.5] * 7 and not hw.is_ideal
+    assert Hardware(coulomb_friction_nm=[0.1] * 7, friction_scale=0.0).is_ideal
+    with pytest.raises(ConfigError, match=r"hardware.friction_scale: -1.0 is invalid"):
+        Hardware(friction_scale=-1.0).validate("hardware", 7)

@@ -521,3 +521,13 @@ def test_info_gives_units(capsys):
     code, out, _ = run_cli(capsys, "info")
     assert code == 0
     assert "[rad]" in out and "[rad/s]" in out and "[N m]" in out and "[N m s]" in out
+
+
+def test_every_run_status_has_a_place_in_the_campaign_summary():
+    """A contact campaign's task_failed runs (issue 21's map) are ranked and counted."""
+    from baxter_nash.diagrams.campaign.run import STATUS
+    from baxter_nash.diagrams.campaign.summary import OUTCOMES, worst_runs
+    rows = [dict(status=s, final_error_max_rad=0.1) for s in list(STATUS.values()) + ["error"]]
+    assert [r["status"] for r in worst_runs(rows)] == ["error", "unstable", "limits",
+                                                      "task_failed", "ok"]
+    assert set(STATUS.values()) | {"error"} == set(OUTCOMES)

@@ -56,8 +56,9 @@ def _quantile(x, q):
 
 
 def worst_runs(rows, count=WORST_SHOWN):
-    """Failures first (error, unstable, limits), then the largest final errors."""
-    rank = {"error": 0, "unstable": 1, "limits": 2, "ok": 3}
+    """Failures first (error, unstable, limits, task failed), then the largest final
+    errors."""
+    rank = {"error": 0, "unstable": 1, "limits": 2, "task_failed": 3, "ok": 4}
 
     def key(r):
         final = r.get("final_error_max_rad")
@@ -203,7 +204,7 @@ def _map_axes(plan):
 def _map_figure(plan, rows, path):
     xf, yf = _map_axes(plan)
     groups = _by_controller(plan, rows)
-    fig, axes = plt.subplots(1, len(groups), figsize=(5.0 * len(groups) + 1.0, 4.4),
+    fig, axes = plt.subplots(1, len(groups), figsize=(5.0 * len(groups) + 1.5, 5.0),
                              squeeze=False, layout="constrained")
     final_all = _values(rows, "final_error_max_rad")
     finite = final_all[np.isfinite(final_all) & (final_all > 0)]
@@ -212,15 +213,16 @@ def _map_figure(plan, rows, path):
         ok = np.array([r["status"] == "ok" for r in mine], dtype=bool)
         x, y = _values(mine, xf), _values(mine, yf)
         final = _values(mine, "final_error_max_rad")
-        sc = ax.scatter(x[ok], y[ok], c=np.log10(np.maximum(final[ok], 1e-300)), vmin=lo,
-                        vmax=hi, cmap="viridis", s=18)
-        ax.scatter(x[~ok], y[~ok], marker="x", c="tab:red", s=24, label="not ok")
+        colour = np.log10(np.maximum(final, 1e-300))
+        style = dict(vmin=lo, vmax=hi, cmap="viridis")
+        sc = ax.scatter(x[ok], y[ok], c=colour[ok], s=22, label="ok", **style)
+        ax.scatter(x[~ok], y[~ok], c=colour[~ok], marker="x", s=30, label="not ok", **style)
         ax.set(xlabel=xf, ylabel=yf, title=label)
         ax.grid(alpha=0.3)
-        if (~ok).any():
-            ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     fig.colorbar(sc, ax=axes[0].tolist(), label="log10 final error [rad]")
-    fig.suptitle("Robustness map: final error (x: left the limits or diverged)")
+    fig.suptitle("Robustness map: the final error of every run\n(o: ok; x: left the limits, "
+                 "diverged or failed the task)", fontsize=10)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

@@ -46,7 +46,8 @@ class Hardware:
       torque_bandwidth_hz: the series-elastic actuators' torque tracking as a
         first-order lag of this bandwidth; 0: ideal.
       coulomb_friction_nm, viscous_friction_nms: per-joint friction unknown to the
-        controller (empty: none); friction_smoothing_rad_s: the Coulomb term's
+        controller (empty: none); friction_scale: a factor on both (a campaign varies
+        the friction level with it); friction_smoothing_rad_s: the Coulomb term's
         tanh smoothing speed.
       backlash_rad: per-joint dead band (total play) between link and sensor.
     Sensing (need sensor_rate_hz > 0):
@@ -71,6 +72,7 @@ class Hardware:
     torque_bandwidth_hz: float = 0.0
     coulomb_friction_nm: list[float] = field(default_factory=list)
     viscous_friction_nms: list[float] = field(default_factory=list)
+    friction_scale: float = 1.0
     friction_smoothing_rad_s: float = 0.01
     backlash_rad: list[float] = field(default_factory=list)
     sensor_rate_hz: float = 0.0
@@ -97,6 +99,7 @@ class Hardware:
         check_range(f"{p}.torque_bandwidth_hz", self.torque_bandwidth_hz, 0.0, RATE_MAX_HZ)
         for name in ("coulomb_friction_nm", "viscous_friction_nms", "backlash_rad"):
             self._per_joint(f"{p}.{name}", getattr(self, name), n_joints)
+        check_range(f"{p}.friction_scale", self.friction_scale, 0.0, 100.0)
         check_range(f"{p}.friction_smoothing_rad_s", self.friction_smoothing_rad_s, 1e-6, 10.0)
         self._validate_sensing(p)
         return self
@@ -134,8 +137,8 @@ class Hardware:
     def is_ideal(self):
         """Every effect off: the ideal arm (nothing is built)."""
         return not (self.control_rate_hz or self.gravity_by_robot or self.saturation
-                    or self.torque_bandwidth_hz or any(self.coulomb_friction_nm)
-                    or any(self.viscous_friction_nms) or self.sensing)
+                    or self.torque_bandwidth_hz or any(self.coulomb) or any(self.viscous)
+                    or self.sensing)
 
     @property
     def name(self):
@@ -148,6 +151,15 @@ class Hardware:
         if self.is_ideal:
             return HardwarePorts.ideal(inputs)
         return add_twin(builder, self, inputs)
+
+    @property
+    def coulomb(self):
+        """The Coulomb levels as simulated: coulomb_friction_nm times friction_scale."""
+        return [self.friction_scale * c for c in self.coulomb_friction_nm]
+
+    @property
+    def viscous(self):
+        return [self.friction_scale * c for c in self.viscous_friction_nms]
 
     @property
     def gravity_by_robot(self):

@@ -177,11 +177,11 @@ def check_friction_step(coulomb, viscous, smoothing, plant, arm, plant_step, nam
 def add_friction(builder, hardware, state, plant, arm, plant_step, names, q0):
     """Joint friction as a generalized force on the plant's velocities, and the friction
     torque on the arm's joints (None, None: no friction)."""
-    if not (any(hardware.coulomb_friction_nm) or any(hardware.viscous_friction_nms)):
+    if not (any(hardware.coulomb) or any(hardware.viscous)):
         return None, None
     n = plant.num_velocities(arm)
-    coulomb = hardware.coulomb_friction_nm or [0.0] * n
-    viscous = hardware.viscous_friction_nms or [0.0] * n
+    coulomb = hardware.coulomb or [0.0] * n
+    viscous = hardware.viscous or [0.0] * n
     check_friction_step(coulomb, viscous, hardware.friction_smoothing_rad_s, plant, arm,
                         plant_step, names, q0)
     friction = builder.AddNamedSystem("joint_friction", JointFriction(

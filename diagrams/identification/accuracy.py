@@ -17,10 +17,11 @@ TRACKING = ("controller: !NashIntegral {game: {preset: paper}, cancel_damping: f
 
 
 def one_seed(scenario, seed, length_s):
-    """The identification report of the twin's log of seed `seed`."""
+    """(the identification report, the identified Hardware) of the twin's log of seed
+    `seed`, the excitation tracked by the stiff NashIntegral."""
     cfg = dataclasses.replace(apply_overrides(scenario, [TRACKING]), seed=seed)
     traj, _ = excite.excitation_trajectory(length_s, seed)
-    return identify(excite.logged_excitation(cfg, traj))[0]
+    return identify(excite.logged_excitation(cfg, traj))
 
 
 def summary(scenario, reports):
@@ -50,3 +51,15 @@ def summary(scenario, reports):
         latency_true_s=hw.command_latency_s,
         latency_within_one_period=int(np.sum(np.abs(lat - hw.command_latency_s)
                                              <= hw.control_period + 1e-12)))
+
+
+def reproduction(scenario, identified):
+    """The scenario's twin run against the same run with its hardware section replaced by
+    an identified one: (true, identified) worst-joint RMS error after settling and final
+    error (run.metrics.table_row)."""
+    from baxter_nash.diagrams.run.metrics import table_row
+    from baxter_nash.diagrams.run.simulate import simulate
+    rows = [table_row(simulate(s).metrics) for s in
+            (scenario, dataclasses.replace(scenario, hardware=identified))]
+    return [dict(rms_after_settling_rad=r["tracking_error_rms_after_settling_max_rad"],
+                 final_error_rad=r["final_error_max_rad"]) for r in rows]

@@ -32,9 +32,14 @@ from scipy.signal import savgol_filter
 Z95 = 1.959963984540054
 
 
+def _window_length(period_s, window_s, order):
+    """The odd number of samples spanning window_s (enough for the polynomial order)."""
+    return max(order + 2, int(round(window_s / period_s)) | 1)
+
+
 def savgol_smoother(period_s, window_s, order=3):
     """A zero-phase Savitzky-Golay smoothing along time (axis 0) over window_s."""
-    w = max(order + 2, int(round(window_s / period_s)) | 1)
+    w = _window_length(period_s, window_s, order)
     return lambda x: savgol_filter(x, w, order, axis=0)
 
 
@@ -42,8 +47,8 @@ def smoothed(t, q, window_s=0.1, order=3):
     """(q, v, qdd) of positions sampled at even times, by Savitzky-Golay smoothing and
     differentiation over window_s."""
     h = float(np.median(np.diff(t)))
-    w = max(order + 2, int(round(window_s / h)) | 1)
-    kw = dict(window_length=w, polyorder=order, axis=0, delta=h)
+    kw = dict(window_length=_window_length(h, window_s, order), polyorder=order, axis=0,
+              delta=h)
     return (savgol_filter(q, deriv=0, **kw), savgol_filter(q, deriv=1, **kw),
             savgol_filter(q, deriv=2, **kw))
 
@@ -116,8 +121,8 @@ def regressor(v, rigid, gravity, moving, smooth=None):
     return np.vstack(rows), np.concatenate(joints), np.concatenate(times)
 
 
-def fit_friction_gravity(torque, v, rigid, gravity, damping, min_speed=0.05, lags=None,
-                         window=100, smooth=None):
+def fit_friction_gravity(torque, v, rigid, gravity, damping, min_speed=0.05, lags=100,
+                         smooth=None):
     """The least-squares fit of the module docstring. torque: measured joint torque
     (T, n); v: joint speeds; rigid: M qdd + C v of the nominal model; gravity: the
     robot's own gravity model; damping: the known joint damping (n,). smooth: a linear
@@ -133,7 +138,7 @@ def fit_friction_gravity(torque, v, rigid, gravity, damping, min_speed=0.05, lag
                          f"{min_speed} rad/s, or the gravity model is zero throughout")
     theta, *_ = np.linalg.lstsq(X, y, rcond=None)
     r = y - X @ theta
-    cov = newey_west(X, r, time, window if lags is None else lags)
+    cov = newey_west(X, r, time, lags)
     n = v.shape[1]
     return FrictionGravityFit(
         coulomb_nm=theta[0:3 * n:3], viscous_nms=theta[1:3 * n:3],

@@ -137,37 +137,42 @@ def largest_stable_delay(A, B, K, h, max_steps=100000):
     return m, delayed_spectral_radius(A, B, K, h, m), delayed_spectral_radius(A, B, K, h, m + 1)
 
 
+def unit_crossings(eigs, grid, midpoint):
+    """[(frequency, mu)] at every frequency where an eigenvalue mu of eigs(frequency) has
+    modulus 1: the sorted moduli scanned on the grid, each crossing of 1 refined by 60
+    bisections with midpoint(lo, hi), mu the eigenvalue nearest the unit circle there."""
+    moduli = np.array([np.sort(np.abs(eigs(w))) for w in grid]) - 1.0
+    found = []
+    for k in range(moduli.shape[1]):
+        for i in np.nonzero(np.sign(moduli[:-1, k]) * np.sign(moduli[1:, k]) < 0)[0]:
+            lo, hi, s_lo = grid[i], grid[i + 1], np.sign(moduli[i, k])
+            for _ in range(60):
+                mid = midpoint(lo, hi)
+                s = np.sign(np.sort(np.abs(eigs(mid)))[k] - 1.0)
+                lo, hi = (mid, hi) if s == s_lo else (lo, mid)
+            w = midpoint(lo, hi)
+            mu = eigs(w)
+            found.append((w, mu[np.argmin(np.abs(np.abs(mu) - 1.0))]))
+    return found
+
+
 def continuous_delay_margin(A, B, K, w_min=1e-3, w_max=1e3, n_grid=4000):
     """The smallest delay tau for which e' = A e - B K e(t - tau) loses stability.
 
     On a crossing s = jw, det(I + G(jw) exp(-jw tau)) = 0 with G(jw) = K (jwI - A)^-1 B,
     so an eigenvalue mu of G(jw) has |mu| = 1 and tau = arg(-mu) / w (mod 2 pi / w).
-    The sorted moduli of G's eigenvalues are scanned on a log grid of w, every crossing
-    of 1 refined by bisection, and the smallest tau returned (inf: no crossing, the loop
-    is stable for every delay). Requires A - B K Hurwitz.
+    The crossings are found on a log grid of w (`unit_crossings`) and the smallest tau
+    returned (inf: no crossing, the loop is stable for every delay). Requires A - B K
+    Hurwitz.
     """
     n = A.shape[0]
 
     def eigs(w):
         return np.linalg.eigvals(K @ np.linalg.solve(1j * w * np.eye(n) - A, B))
-
-    def excess(w, k):
-        return np.sort(np.abs(eigs(w)))[k] - 1.0
-
-    grid = np.geomspace(w_min, w_max, n_grid)
-    moduli = np.array([np.sort(np.abs(eigs(w))) for w in grid]) - 1.0
-    best = np.inf
-    for k in range(moduli.shape[1]):
-        for i in np.nonzero(np.sign(moduli[:-1, k]) * np.sign(moduli[1:, k]) < 0)[0]:
-            lo, hi = grid[i], grid[i + 1]
-            for _ in range(60):
-                mid = np.sqrt(lo * hi)
-                lo, hi = (mid, hi) if np.sign(excess(mid, k)) == np.sign(excess(lo, k)) else (lo, mid)
-            w = np.sqrt(lo * hi)
-            mu = eigs(w)
-            mu = mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
-            best = min(best, float(np.mod(np.angle(-mu), 2 * np.pi) / w))
-    return best
+    crossings = unit_crossings(eigs, np.geomspace(w_min, w_max, n_grid),
+                               lambda lo, hi: np.sqrt(lo * hi))
+    return min((float(np.mod(np.angle(-mu), 2 * np.pi) / w) for w, mu in crossings),
+               default=np.inf)
 
 
 def lifted_delay_loop(F, G, H, m):
@@ -188,39 +193,24 @@ def lifted_delay_loop(F, G, H, m):
     return Z.tocsr()
 
 
-def _loop_gain_moduli(F, G, H, theta):
-    z = np.exp(1j * theta)
-    mu = np.linalg.eigvals(H @ np.linalg.solve(z * np.eye(F.shape[0]) - F, G))
-    return mu, np.sort(np.abs(mu))
-
-
 def delay_margin_periods(F, G, H, n_grid=6000, theta_min=1e-6):
-    """The delay, in (real) periods, at which the loop x_(k+1) = F x_k + G H x_(k-m)
-    first has a root on the unit circle, by frequency sweeping: on z = exp(j theta) the
-    characteristic equation det(z I - F) det(I - z^-m L(z)) = 0, L = H (zI - F)^-1 G,
-    needs an eigenvalue mu of L with |mu| = 1 and m theta = arg(mu) (mod 2 pi). Every
-    crossing of |mu| = 1 on a log grid of theta in (0, pi] is refined by bisection.
-    (inf: no crossing, stable for every delay.) Requires F + G H Schur stable; the
-    largest stable whole delay is ceil(m) - 1 (largest_stable_delay_of checks it)."""
+    """(m, theta): the delay, in (real) periods, at which the loop x_(k+1) = F x_k +
+    G H x_(k-m) first has a root on the unit circle, and the frequency there (rad per
+    period), by frequency sweeping: on z = exp(j theta) the characteristic equation
+    det(z I - F) det(I - z^-m L(z)) = 0, L = H (zI - F)^-1 G, needs an eigenvalue mu of L
+    with |mu| = 1 and m theta = arg(mu) (mod 2 pi); the crossings are found on a grid of
+    theta in (0, pi], log-spaced below 0.1 (`unit_crossings`). (inf, None: no crossing,
+    stable for every delay.) Requires F + G H Schur stable; the largest stable whole
+    delay is ceil(m) - 1 (largest_stable_delay_of)."""
+    eye = np.eye(F.shape[0])
+
+    def eigs(theta):
+        return np.linalg.eigvals(H @ np.linalg.solve(np.exp(1j * theta) * eye - F, G))
     grid = np.concatenate([np.geomspace(theta_min, 0.1, n_grid // 2),
                            np.linspace(0.1, np.pi, n_grid // 2)[1:]])
-    moduli = np.array([_loop_gain_moduli(F, G, H, t)[1] for t in grid]) - 1.0
-    best, at = np.inf, None
-    for k in range(moduli.shape[1]):
-        for i in np.nonzero(np.sign(moduli[:-1, k]) * np.sign(moduli[1:, k]) < 0)[0]:
-            lo, hi = grid[i], grid[i + 1]
-            s_lo = np.sign(moduli[i, k])
-            for _ in range(60):
-                mid = 0.5 * (lo + hi)
-                s = np.sign(_loop_gain_moduli(F, G, H, mid)[1][k] - 1.0)
-                lo, hi = (mid, hi) if s == s_lo else (lo, mid)
-            theta = 0.5 * (lo + hi)
-            mu, _ = _loop_gain_moduli(F, G, H, theta)
-            mu = mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
-            m = float(np.mod(np.angle(mu), 2 * np.pi) / theta)
-            if m < best:
-                best, at = m, theta
-    return best, at
+    crossings = unit_crossings(eigs, grid, lambda lo, hi: 0.5 * (lo + hi))
+    return min(((float(np.mod(np.angle(mu), 2 * np.pi) / theta), theta)
+                for theta, mu in crossings), default=(np.inf, None))
 
 
 def largest_stable_delay_of(F, G, H, max_steps=100000):
@@ -229,7 +219,7 @@ def largest_stable_delay_of(F, G, H, max_steps=100000):
     (None when m = 0 is not), by frequency sweeping (delay_margin_periods), its
     neighbours' radii from the lifted map where that is small enough to be exact
     (None where it is not)."""
-    if spectral_radius(sp.csr_matrix(F + G @ H)) >= 1.0:
+    if spectral_radius(lifted_delay_loop(F, G, H, 0)) >= 1.0:
         return None, None, None, None
     m_real, theta = delay_margin_periods(F, G, H)
     if not np.isfinite(m_real) or m_real > max_steps:

@@ -241,7 +241,7 @@ def _campaign_one_run(plan, args):
                       for k, v in run.values.items())
     print(f"baxter-nash campaign: run {run.index} of {plan.size}: {run.label}"
           f"{', ' + shown if shown else ''}", flush=True)
-    out = f"outputs/{_config_name(args.file)}-run-{run.index}" if args.out is None else args.out
+    out = _default_out(args.out, f"{_config_name(args.file)}-run-{run.index}")
     return _run_scenario(run.scenario, out, args.overwrite, args.no_replay)
 
 
@@ -288,7 +288,7 @@ def cmd_campaign(args):
     plan = load_campaign(args.file)
     if args.run is not None:
         return _campaign_one_run(plan, args)
-    out = f"outputs/{_config_name(args.file)}" if args.out is None else args.out
+    out = _default_out(args.out, _config_name(args.file))
     where = f"the cluster at {args.scheduler}" if args.scheduler else \
         f"{args.workers or os.cpu_count()} local workers"
     points = _count(len(plan.points), "grid point")
@@ -347,10 +347,8 @@ def cmd_compare(args):
     cmp = compare.load_comparison(args.config)
     out = _default_out(args.out, _config_name(args.config))
     with StagedOutput(out, args.overwrite) as staged:
-        from baxter_nash.diagrams.studies.compare_figures import WORLD_TITLES
-        worlds = "; ".join(WORLD_TITLES[w] for w, _ in compare.worlds_of(cmp))
-        count = len(cmp.controllers)
-        print(f"baxter-nash compare: {count} controller{'s' if count != 1 else ''} on {worlds}",
+        worlds = "; ".join(compare.WORLD_TITLES[w] for w, _ in compare.worlds_of(cmp))
+        print(f"baxter-nash compare: {_count(len(cmp.controllers), 'controller')} on {worlds}",
               flush=True)
         rows, runs = compare.run_comparison(cmp, progress=lambda r: print(
             f"  {r['controller']} ({r['world']}): RMS after settling "
@@ -403,7 +401,8 @@ def cmd_excite(args):
 def cmd_identify(args):
     import json
     from baxter_nash import models
-    from baxter_nash.diagrams.identification.fit import hardware_yaml, identify
+    from baxter_nash.diagrams.identification.fit import (format_identification, hardware_yaml,
+                                                          identify)
     from baxter_nash.diagrams.identification.log import read_log
     from baxter_nash.diagrams.run.output_dir import StagedOutput
 
@@ -416,17 +415,7 @@ def cmd_identify(args):
         (staged.stage / "identification.json").write_text(json.dumps(report, indent=1) + "\n")
         (staged.stage / "identified.yaml").write_text(hardware_yaml(hardware, args.log))
         staged.commit()
-    lo, hi = report["coulomb_friction_95"]
-    print(f"  {'joint':>6} {'Coulomb [N m] (95 %)':>28} {'viscous [N m s]':>16}")
-    for k, name in enumerate(models.ARM.short_names):
-        print(f"  {name:>6} {report['coulomb_friction_nm'][k]:>9.4f} [{lo[k]:.4f}, {hi[k]:.4f}]"
-              f" {report['viscous_friction_nms'][k]:>12.4f}")
-    g = report["gravity_model_error"]
-    print(f"  gravity model error {'not identified' if g is None else f'{g:.4f}'}, command "
-          f"latency {1e3 * report['command_latency_s']:.1f} ms, torque bandwidth "
-          f"{report['torque_bandwidth_hz'] or 0:.1f} Hz, encoder ticks {report['encoder_ticks']}, "
-          f"position noise {report['position_noise_rad']:.2e} rad, regressor condition "
-          f"number {report['regressor_condition_number']:.2f}")
+    print(format_identification(report, models.ARM.short_names))
     print(f"wrote {staged.target}: identified.yaml (run --config it), identification.json")
     return EXIT_OK
 

@@ -152,8 +152,12 @@ def test_stability_replaces_only_an_earlier_report(tmp_path, capsys):
     od.StagedOutput(report, True, kind="file", schema="baxter-nash/stability")  # accepted
 
 
-def test_reports_get_the_file_mode_of_other_outputs(tmp_path):
-    old = os.umask(0o022)
+@pytest.mark.parametrize("umask, file_mode, dir_mode", [(0o022, 0o644, 0o755),
+                                                     (0o077, 0o600, 0o700),
+                                                     (0o002, 0o664, 0o775)])
+def test_reports_get_the_file_mode_of_other_outputs(tmp_path, umask, file_mode, dir_mode):
+    """The modes open() and mkdir() would give under the umask (not mkstemp's 0600)."""
+    old = os.umask(umask)
     try:
         with od.StagedOutput(tmp_path / "r.json", False, kind="file") as staged:
             staged.stage.write_text("{}")
@@ -162,18 +166,20 @@ def test_reports_get_the_file_mode_of_other_outputs(tmp_path):
             staged.commit()
     finally:
         os.umask(old)
-    assert (tmp_path / "r.json").stat().st_mode & 0o777 == 0o644
-    assert (tmp_path / "d").stat().st_mode & 0o777 == 0o755
+    assert (tmp_path / "r.json").stat().st_mode & 0o777 == file_mode
+    assert (tmp_path / "d").stat().st_mode & 0o777 == dir_mode
 
 
-def test_default_outputs_are_named_after_the_config(tmp_path, monkeypatch):
+def test_default_outputs_are_named_after_the_config(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    parser = cli.build_parser()
     assert cli._config_name("scenarios/baxter_twin.yaml") == "baxter_twin"
     assert cli._config_name(None) == "default"
-    args = parser.parse_args(["run", "--config", "x/mine.yaml"])
-    assert args.out is None                     # derived: outputs/mine
-    assert parser.parse_args(["stability"]).out is None
+    (tmp_path / "mine.yaml").write_text("duration: 1.0\n")
+    code, _, err = run_cli(capsys, "run", "--config", "mine.yaml", "--no-replay")
+    assert code == 0 and err == []
+    assert sorted(p.name for p in (tmp_path / "outputs").iterdir()) == ["mine"]
+    assert (tmp_path / "outputs" / "mine" / "metrics.json").exists()
+    assert cli.build_parser().parse_args(["stability"]).out is None
     assert (ROOT / ".gitignore").read_text().splitlines().count("outputs/") == 1
 
 

@@ -161,7 +161,7 @@ class CampaignDirectory:
             raise OutputError(f"--out: {t} holds an earlier output; pass --resume to continue "
                               "it or --overwrite to replace it")
         else:
-            self.kept = user_files(t, "--out")
+            user_files(t, "--out")          # refuses an earlier version's output now
 
     def __enter__(self):
         self.created, self.lock = claim(self.target, "--out")

@@ -193,9 +193,9 @@ def _tag_choices(schema, value, node):
     a union untagged, as its default), so a reader sees which variant ran."""
     args = _union_args(schema)
     if args is not None:
-        options = [a for a in args if a is not type(None)]
-        if value is None or len(options) < 1:
+        if value is None:
             return
+        options = [a for a in args if a is not type(None)]
         if len(options) > 1 and _local_tag(node) is None:
             node.tag = f"!{type(value).__name__}"
         schema = type(value) if len(options) > 1 else options[0]

@@ -21,6 +21,7 @@ from baxter_nash.diagrams.identification.excite import nominal_plant, rigid_term
 FRICTION_DECIMATION = 5          # the friction fit on every 5th sample (smoothed anyway)
 DERIVATIVE_WINDOW_S = 0.2        # the positions smoothed as the torque and regressor are
 FIT_WINDOW_S = 0.2               # the filter applied alike to torque and regressor
+NOISE_WINDOW_S = 0.1             # the smoothing the position noise is measured about
 SATURATION_FRACTION = 0.98
 
 
@@ -33,21 +34,21 @@ def _friction_gravity(log, plant, lim):
                                      log.gravity_model_effort[pick], lim["damping"],
                                      lags=max(1, int(FIT_WINDOW_S / h)),
                                      smooth=ident.savgol_smoother(h, FIT_WINDOW_S))
-    return fit, ident.smoothed(log.t, log.q)[0]
+    return fit
 
 
 def identify(log):
     """(report dict, Hardware): every level of the module docstring with its 95 % interval."""
     plant, arm = nominal_plant()
     lim = models.arm_limits(plant, arm)
-    fit, q_s = _friction_gravity(log, plant, lim)
+    fit = _friction_gravity(log, plant, lim)
     h = log.period_s
     demanded = log.effort_commanded + log.gravity_model_effort
     valid = np.all(np.abs(demanded) < SATURATION_FRACTION * lim["effort"], axis=1)
     lat = ident.fit_latency(log.effort_measured, log.effort_commanded, log.gravity_model_effort,
                             h, valid=valid)
     ticks = ident.encoder_ticks(log.q)
-    noise = ident.position_noise(log.q, q_s, ticks)
+    noise = ident.position_noise(log.q, ident.smoothed(log.t, log.q, NOISE_WINDOW_S)[0], ticks)
     iv = fit.intervals()
     gravity_known = bool(np.any(log.gravity_model_effort))
     rate = round(1.0 / h, 6)
@@ -81,6 +82,23 @@ def identify(log):
              "gravity model's relative error; latency from the commanded to the measured "
              "effort; intervals are 95 % (Newey-West)")
     return report, hardware
+
+
+def format_identification(report, names):
+    """The report as a table: per joint the Coulomb level with its 95 % interval and the
+    viscous level, then the arm's levels."""
+    lo, hi = report["coulomb_friction_95"]
+    lines = [f"  {'joint':>6} {'Coulomb [N m] (95 %)':>28} {'viscous [N m s]':>16}"]
+    for k, name in enumerate(names):
+        lines.append(f"  {name:>6} {report['coulomb_friction_nm'][k]:>9.4f} "
+                     f"[{lo[k]:.4f}, {hi[k]:.4f}] {report['viscous_friction_nms'][k]:>12.4f}")
+    g = report["gravity_model_error"]
+    lines.append(f"  gravity model error {'not identified' if g is None else f'{g:.4f}'}, "
+                 f"command latency {1e3 * report['command_latency_s']:.1f} ms, torque bandwidth "
+                 f"{report['torque_bandwidth_hz'] or 0:.1f} Hz, encoder ticks "
+                 f"{report['encoder_ticks']}, position noise {report['position_noise_rad']:.2e} "
+                 f"rad, regressor condition number {report['regressor_condition_number']:.2f}")
+    return "\n".join(lines)
 
 
 def hardware_yaml(hardware, source):

@@ -69,31 +69,37 @@ def owned(relpath, files):
                                    for f in files)
 
 
-def remove_owned(path, option):
-    """Remove what this tool wrote in an earlier output of ours (its marker's list),
-    keeping every other file and the folders that hold them; the user's files kept."""
-    kept = user_files(path, option)
-    files = set(read_marker(path)["files"])
-    for rel in tree(path):
-        if owned(rel, files):
-            target = Path(path) / rel.rstrip("/")
-            target.rmdir() if rel.endswith("/") else target.unlink()
-    for dirpath, _, _ in sorted(os.walk(path), key=lambda w: -len(w[0])):
-        if Path(dirpath) != Path(path) and not any(Path(dirpath).iterdir()):
-            Path(dirpath).rmdir()
-    return kept
-
-
-def user_files(path, option):
-    """The files in an earlier output of ours that its marker does not list: a user's.
-    OutputError for a marker without a file list (an earlier version's)."""
+def split_files(path, option):
+    """(this tool's files, the user's) in an earlier output of ours, by its marker's
+    list. OutputError for a marker without a file list (an earlier version's)."""
     marker = read_marker(path)
     if marker.get("schema") == OLD_MARKER_SCHEMA or not isinstance(marker.get("files"), list):
         raise OutputError(f"{option}: {path} was written by an earlier baxter-nash that kept no "
                           "list of its files, so --overwrite cannot tell them from yours; "
                           "remove it yourself or choose another directory")
     files = set(marker["files"])
-    return [f for f in tree(path) if not owned(f, files)]
+    ours, theirs = [], []
+    for f in tree(path):
+        (ours if owned(f, files) else theirs).append(f)
+    return ours, theirs
+
+
+def user_files(path, option):
+    """The files in an earlier output of ours that its marker does not list: a user's."""
+    return split_files(path, option)[1]
+
+
+def remove_owned(path, option):
+    """Remove what this tool wrote in an earlier output of ours, and the folders that
+    leaves empty; returns the user's files, which stay."""
+    ours, theirs = split_files(path, option)
+    for rel in ours:
+        target = Path(path) / rel.rstrip("/")
+        target.rmdir() if rel.endswith("/") else target.unlink()
+    for dirpath, _, _ in sorted(os.walk(path), key=lambda w: -len(w[0])):
+        if Path(dirpath) != Path(path) and not any(Path(dirpath).iterdir()):
+            Path(dirpath).rmdir()
+    return theirs
 
 
 def write_marker(directory, files, **extra):
@@ -103,16 +109,20 @@ def write_marker(directory, files, **extra):
         json.dumps(dict(schema=MARKER_SCHEMA, files=entries, **extra), indent=1) + "\n")
 
 
-def file_mode():
-    """The mode a new file gets under the process's umask (tempfile makes 0600)."""
+def _umask():
     umask = os.umask(0)
     os.umask(umask)
-    return 0o666 & ~umask
+    return umask
+
+
+def file_mode():
+    """The mode a new file gets under the process's umask (tempfile makes 0600)."""
+    return 0o666 & ~_umask()
 
 
 def dir_mode():
     """The mode a new directory gets under the process's umask (mkdtemp makes 0700)."""
-    return 0o777 & ~(0o666 & ~file_mode())
+    return 0o777 & ~_umask()
 
 
 def report_schema(path):
@@ -257,7 +267,7 @@ class StagedOutput:
                 raise OutputError(f"{self.option}: {t} was not written by baxter-nash (no "
                                   f"{MARKER} in it); --overwrite replaces only its own "
                                   "outputs, so choose another directory")
-            self.kept = user_files(t, self.option)
+            user_files(t, self.option)          # refuses an earlier version's output now
         if self.kind == "file" and t.exists():
             if not self.overwrite:
                 raise OutputError(f"{self.option}: {t} exists; pass --overwrite to replace it")

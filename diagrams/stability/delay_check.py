@@ -10,7 +10,7 @@ import dataclasses
 import numpy as np
 
 from baxter_nash.diagrams.loop.closed_loop import build_closed_loop
-from baxter_nash.diagrams.run.simulate import limits_monitor, make_simulator, RunStatus
+from baxter_nash.diagrams.run.simulate import run_loop
 
 
 def with_command_latency(scenario, latency_s):
@@ -22,24 +22,19 @@ def with_command_latency(scenario, latency_s):
         hw, command_latency_s=m * hw.control_period))
 
 
-def held_motion(scenario, latency_s, hold_s, windows=4):
-    """Simulate the loop with the given command latency through its task and hold_s
-    beyond: (the largest joint speed in each of `windows` equal spans of the hold, the
-    RunStatus). A run the monitor stops (joint limits, divergence) is a growing one."""
+def motion_after_task(scenario, latency_s, hold_s, windows=4):
+    """Run the loop (run.simulate.run_loop) with the given command latency through its
+    task and hold_s beyond: (the largest joint speed in each of `windows` equal spans of
+    the hold, the RunStatus). A run the monitor stops (joint limits, divergence) is a
+    growing one."""
     duration = scenario.trajectory_duration + hold_s
     cfg = dataclasses.replace(with_command_latency(scenario, latency_s), duration=duration)
     loop = build_closed_loop(cfg)
-    sim = make_simulator(loop)
-    status = RunStatus()
-    sim.set_monitor(limits_monitor(loop, status))
-    sim.Initialize()
-    sim.AdvanceTo(duration)
-    log = loop.loggers["state"].FindLog(sim.get_context())
-    t, v = log.sample_times(), log.data()[loop.n:].T
+    result = run_loop(loop)
     edges = np.linspace(loop.trajectory.end_time, duration, windows + 1)
-    speeds = [float(np.max(np.abs(v[(t >= a) & (t <= b)]), initial=0.0))
+    speeds = [float(np.max(np.abs(result.v[(result.t >= a) & (result.t <= b)]), initial=0.0))
               for a, b in zip(edges[:-1], edges[1:])]
-    return speeds, status
+    return speeds, result.status
 
 
 def verdict(speeds, status):
@@ -57,7 +52,7 @@ def check_margin(scenario, margin_s, duration):
     rows = []
     for factor in (0.9, 1.1):
         latency = with_command_latency(scenario, factor * margin_s).hardware.command_latency_s
-        speeds, status = held_motion(scenario, latency, duration)
+        speeds, status = motion_after_task(scenario, latency, duration)
         rows.append(dict(factor=factor, latency_s=latency, largest_speed_by_span=speeds,
                          verdict=verdict(speeds, status), status=status.status))
     return rows

@@ -7,9 +7,10 @@ the sensors at it or off. Encoders (quantisation has no derivative), position no
 (random), backlash (not differentiable at the play's edges) and Coulomb friction (whose
 smoothing would linearise to a damping it has only at creeping speeds) are left out of
 the linearised loop, and the report says so. Drake's `Linearize` itself takes only a
-difference-equation system with one discrete state group; a loop with holds, delays or
-sensors has several, so their update is differentiated in AutoDiffXd instead
-(analysis.linearization.discrete_update_jacobian): the same map the Simulator steps.
+difference-equation system with one discrete state group; the twin's loop, with its
+command hold and sensors, has several, so its update is differentiated in AutoDiffXd
+instead (analysis.linearization.discrete_update_jacobian): the same map the Simulator
+steps.
 """
 
 from __future__ import annotations
@@ -17,8 +18,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from pydrake.systems.framework import InputPortSelection, OutputPortSelection
-from pydrake.systems.primitives import Linearize
 
 from baxter_nash import models
 from baxter_nash.analysis import linearization as lin
@@ -87,16 +86,6 @@ def discrete_equilibrium(loop, ctx, q_guess, iterations=12):
         xd = xd - np.linalg.lstsq(J, F, rcond=None)[0]
     lin.set_discrete_state(work, xd)
     return work, float(np.max(np.abs(lin.discrete_update(loop.diagram, work) - xd)))
-
-
-def _jacobian(loop, ctx):
-    if ctx.num_discrete_state_groups() == 1:
-        lin_sys = Linearize(loop.diagram, ctx, InputPortSelection.kNoInput,
-                            OutputPortSelection.kNoOutput, equilibrium_check_tolerance=1e-6)
-        return lin_sys.A(), "Drake's Linearize (one discrete state group)"
-    return lin.discrete_update_jacobian(loop.diagram, ctx), (
-        f"AutoDiffXd Jacobian of Drake's discrete update ({ctx.num_discrete_state_groups()} "
-        "discrete state groups, which Linearize refuses)")
 
 
 def _hold_indices(loop, ctx):

@@ -76,6 +76,11 @@ def load_comparison(filename):
     return cmp.validate()
 
 
+WORLD_TITLES = {"ideal": "the ideal arm, exactly modelled",
+                "plant error": "the ideal arm with the plant error",
+                "twin": "the twin"}
+
+
 def worlds_of(comparison):
     """[(name, scenario)]: the exact ideal arm, the ideal arm with the plant error (if
     any), the twin (if any hardware effect)."""

@@ -10,10 +10,8 @@ import numpy as np  # noqa: E402
 
 from baxter_nash.diagrams.run.figures import _joint_panels, _save, joint_legend  # noqa: E402
 from baxter_nash.diagrams.run.metrics import applied_torque  # noqa: E402
+from baxter_nash.diagrams.studies.compare import WORLD_TITLES  # noqa: E402
 
-WORLD_TITLES = {"ideal": "the ideal arm, exactly modelled",
-                "plant error": "the ideal arm with the plant error",
-                "twin": "the twin"}
 BAR_COLUMNS = (("tracking_error_rms_after_settling_max_rad", "RMS error after 5 s [rad]", "log"),
                ("final_error_max_rad", "final error [rad]", "log"),
                ("peak_torque_nm", "peak torque [N m]", "linear"))

@@ -72,14 +72,9 @@ def _scenario(args):
 
 
 def _config_name(path, default="default"):
-    """The name a config's outputs are filed under: its file name without .yaml."""
-    if not path:
-        return default
-    name = os.path.basename(str(path))
-    for ext in (".yaml", ".yml"):
-        if name.endswith(ext):
-            return name[:-len(ext)] or default
-    return name or default
+    """The name a file's outputs are filed under: its name without its extension."""
+    from pathlib import Path
+    return (Path(path).stem or default) if path else default
 
 
 def _default_out(out, name):

@@ -174,6 +174,7 @@ def test_default_outputs_are_named_after_the_config(tmp_path, monkeypatch, capsy
     monkeypatch.chdir(tmp_path)
     assert cli._config_name("scenarios/baxter_twin.yaml") == "baxter_twin"
     assert cli._config_name(None) == "default"
+    assert cli._config_name("outputs/x-excitation/log.csv") == "log"      # identify's
     (tmp_path / "mine.yaml").write_text("duration: 1.0\n")
     code, _, err = run_cli(capsys, "run", "--config", "mine.yaml", "--no-replay")
     assert code == 0 and err == []

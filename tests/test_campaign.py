@@ -96,7 +96,7 @@ def test_a_killed_worker_is_replaced_and_its_runs_redone(campaign_file, one_work
     from dask.distributed import Client, LocalCluster
     killed = []
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=50) as cluster, \
+                      dashboard_address=":0", silence_logs=50) as cluster, \
             Client(cluster) as client:
         def kill_one(row):
             if not killed:
@@ -150,7 +150,7 @@ def test_a_run_that_raises_is_recorded_not_fatal(campaign_file, tmp_path, monkey
             raise RuntimeError("the integrator gave up")
         return real(scenario, **kw)
     monkeypatch.setattr(simulate_module, "simulate", fragile)
-    with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster, \
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=":0") as cluster, \
             Client(cluster) as client:
         rows = run_campaign(load_campaign(campaign_file), tmp_path / "out", client=client).rows
     errors = [r for r in rows if r["status"] == "error"]

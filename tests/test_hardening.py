@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from baxter_nash.diagrams import cli
+from processes import sigint_default
 
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,7 +99,8 @@ def test_overwrite_replaces_only_this_tools_outputs(capsys, work):
 def _run_process(out, *extra, duration="200"):
     return subprocess.Popen([str(BIN / "baxter-nash"), "run", "--duration", duration,
                              "--no-replay", "--out", str(out), *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=sigint_default)
 
 
 def _wait_for_stage(parent, timeout=60):

@@ -20,6 +20,7 @@ import pytest
 
 from baxter_nash.diagrams import cli
 from baxter_nash.diagrams.run import output_dir as od
+from processes import sigint_default
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
@@ -436,18 +437,28 @@ seed: 1
 
 
 def test_ctrl_c_on_a_campaign_prints_one_line(tmp_path):
+    """Also beside another Dask cluster: port 8787 (Dask's default) held by another
+    process costs no warning line."""
+    import socket
     f = tmp_path / "c.yaml"
     f.write_text(TINY_CAMPAIGN)
     out = tmp_path / "o"
+    other = socket.socket()
+    try:
+        other.bind(("127.0.0.1", 8787))
+        other.listen()
+    except OSError:
+        pass                                       # already held: the same situation
     p = subprocess.Popen([BAXTER_NASH, "campaign", f, "--out", out, "--workers", "2"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         start_new_session=True)
+                         start_new_session=True, preexec_fn=sigint_default)
     for line in p.stdout:                     # the cluster is up and running
         if " on 2 local workers" in line:
             break
     time.sleep(8.0)
     os.killpg(p.pid, signal.SIGINT)           # as a terminal's Ctrl-C: the whole group
     _, err = p.communicate(timeout=120)
+    other.close()
     lines = [line for line in err.splitlines() if line.strip()]
     assert p.returncode == cli.EXIT_INTERRUPTED
     assert len(lines) == 1 and lines[0].startswith("baxter-nash campaign: interrupted (SIGINT)")

@@ -31,6 +31,7 @@ STATUS = {"ok": "ok", "diverged": "unstable", "left_joint_limits": "limits",
           "task_failed": "task_failed"}
 DROPPED = ("config", "versions", "schema", "joints", "ideal", "status", "controller")
 WORKERS_MAX = 256
+DASHBOARD = ":0"     # a free port: None still binds 8787, and a second campaign warns
 
 
 def run_row(scenario, plan=None):
@@ -130,7 +131,7 @@ def dask_client(workers=None, scheduler=None):
     n = workers or os.cpu_count() or 1
     with _workers_ignore_sigint():
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=DASHBOARD, silence_logs=logging.ERROR)
     with cluster, Client(cluster) as client:
         yield client
 

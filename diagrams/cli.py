@@ -1,9 +1,11 @@
-"""baxter-nash: the command line (run, stability, solve, compare, campaign, info, schema).
+"""baxter-nash: the command line (run, stability, solve, compare, campaign, robot, drive,
+excite, identify, info, schema).
 
 Exit status: 0 done; 2 bad input (one line on stderr naming the option, field or file,
 before any work starts); 3 the work ran but its result is not fine (a run that left the
 joint limits or diverged, a failed Nash certificate); 130 interrupted (SIGINT or
-SIGTERM), leaving nothing behind; 141 the output pipe closed early (`| head`): the work
+SIGTERM), leaving nothing behind (but `drive`, which sends the hold command and writes
+the run up to then, and `robot`, for which a signal is the normal end); 141 the output pipe closed early (`| head`): the work
 stops as if interrupted, quietly.
 """
 
@@ -415,6 +417,77 @@ def cmd_identify(args):
     return EXIT_OK
 
 
+def _realtime_scenario(args):
+    """The scenario, with --lcm-url over robot_interface.lcm_url."""
+    sets = list(args.set or [])
+    if args.lcm_url is not None:
+        import json
+        sets.append(f"robot_interface: {{lcm_url: {json.dumps(args.lcm_url)}}}")
+    args.set = sets
+    return _scenario(args)
+
+
+def cmd_robot(args):
+    from pydrake.lcm import DrakeLcm
+    from baxter_nash.diagrams.realtime.outputs import write_robot_outputs
+    from baxter_nash.diagrams.realtime.robot import check_robot_scenario, run_robot
+    from baxter_nash.diagrams.realtime.runner import StopFlag
+    from baxter_nash.diagrams.run.output_dir import StagedOutput
+    serve = args.duration
+    args.duration = None
+    cfg = _realtime_scenario(args)
+    _check_positive("--duration", serve)
+    serve = serve if serve is not None else cfg.duration + 10.0
+    check_robot_scenario(cfg)
+    out = _default_out(args.out, _config_name(args.config) + "-robot")
+    with StagedOutput(out, args.overwrite) as staged, StopFlag() as stop:
+        lcm = DrakeLcm(cfg.robot_interface.lcm_url)
+        run = run_robot(cfg, lcm, serve, stop, say=lambda m: print(m, flush=True))
+        write_robot_outputs(run, staged.stage)
+        staged.commit()
+    how = f"stopped by {run.stopped_by}" if run.stopped_by else "done"
+    print(f"robot: {how} after {run.simulator.get_context().get_time():.2f} s; wrote "
+          f"{staged.target}: robot.json, timeseries.npz")
+    return EXIT_OK
+
+
+def cmd_drive(args):
+    from pydrake.lcm import DrakeLcm
+    from baxter_nash.diagrams.realtime.drive import run_drive
+    from baxter_nash.diagrams.realtime.outputs import write_drive_outputs
+    from baxter_nash.diagrams.realtime.robot import check_robot_scenario
+    from baxter_nash.diagrams.realtime.runner import StopFlag
+    from baxter_nash.diagrams.run.output_dir import StagedOutput
+    cfg = _realtime_scenario(args)
+    check_robot_scenario(cfg)
+    out = _default_out(args.out, _config_name(args.config) + "-drive")
+    with StagedOutput(out, args.overwrite) as staged, StopFlag() as stop:
+        lcm = DrakeLcm(cfg.robot_interface.lcm_url)
+        print(f"baxter-nash drive: {label_of_config(cfg)} over LCM, to t = {cfg.duration:g} s",
+              flush=True)
+        run = run_drive(cfg, lcm, stop, say=lambda m: print(m, flush=True))
+        report, _ = write_drive_outputs(run, staged.stage)
+        staged.commit()
+    timing, m = report["timing"] or {}, report["measured"]
+    print(f"wrote {staged.target}: drive.json, timeseries.npz, figures/")
+    if timing:
+        print(f"  loop: compute p50 {timing['compute_ms']['p50']:.3f} ms, p99 "
+              f"{timing['compute_ms']['p99']:.3f} ms; {timing['misses_per_10k']:.1f} misses per "
+              f"10^4 ticks; state age p50 {report['message_age_ms']['p50']:.2f} ms")
+    print(f"  measured: final error {m['final_error_max_rad']:.2e} rad; held for "
+          f"{report['ticks']['stale']} ticks on a stale state")
+    if report["guard_trip"]:
+        g = report["guard_trip"]
+        print(f"baxter-nash drive: guard_tripped: {g['reason']} on joint {g['joint']} at t = "
+              f"{g['time_s']:.3f} s; the arm was held from then", file=sys.stderr)
+        return EXIT_NOT_FINE
+    if run.stopped_by:
+        print(f"baxter-nash drive: interrupted ({run.stopped_by}); sent the hold command; the "
+              "outputs cover the run up to then", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_OK
+
+
 def cmd_schema(args):
     from baxter_nash.diagrams.scenario import schema_reference
     sys.stdout.write(schema_reference())
@@ -469,6 +542,19 @@ def _output_options(p, default, what=None, kind="directory"):
     p.add_argument("--overwrite", action="store_true",
                    help="replace an earlier baxter-nash output in --out" if kind == "directory"
                    else "replace an existing report")
+
+
+def _add_realtime(sub):
+    for name, func, what in (
+            ("robot", cmd_robot, "the twin as a robot in wall-clock time behind Baxter's "
+                                 "torque-mode interface, over LCM"),
+            ("drive", cmd_drive, "the scenario's controller in wall-clock time against a "
+                                 "robot over LCM")):
+        p = sub.add_parser(name, help=what)
+        _scenario_options(p)
+        p.add_argument("--lcm-url", help="the LCM bus (default robot_interface.lcm_url)")
+        _output_options(p, None)
+        p.set_defaults(func=func)
 
 
 def _add_run(sub):
@@ -546,7 +632,8 @@ def build_parser():
                     "(DSCC2020-23518) in Drake.")
     ap.add_argument("--version", action="version", version=f"baxter-nash {_version()}")
     sub = ap.add_subparsers(dest="command", required=True)
-    for add in (_add_run, _add_stability, _add_solve, _add_compare, _add_campaign):
+    for add in (_add_run, _add_stability, _add_solve, _add_compare, _add_campaign,
+                _add_realtime):
         add(sub)
     p = sub.add_parser("info", help="summary of the arm model")
     p.set_defaults(func=cmd_info)

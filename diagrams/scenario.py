@@ -9,6 +9,7 @@ hardware_sim does).
     controller_model:  the controller's own model of the arm
     simulator_config:  Drake's SimulatorConfig (integrator, accuracy, max step)
     plant_config:      Drake's MultibodyPlantConfig (time_step 0: continuous plant)
+    robot_interface:   the LCM link of `baxter-nash robot` and `drive` (run ignores it)
 """
 
 import dataclasses
@@ -23,6 +24,7 @@ from baxter_nash.diagrams.config.validators import check_integer, check_number
 from baxter_nash.diagrams.config.yaml_schema import ConfigError, dump_typed, load_typed, read_text
 from baxter_nash.diagrams.controllers import CONTROLLERS, Controller, Nash
 from baxter_nash.diagrams.hardware import Hardware
+from baxter_nash.diagrams.hardware.interface import RobotInterface
 from baxter_nash.diagrams.world import WORLDS, Welded, World, default_plant_config
 
 
@@ -57,6 +59,7 @@ class Scenario:
     log_period: float = 0.01         # s between logged samples
     simulator_config: SimulatorConfig = field(default_factory=_default_simulator)
     plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
+    robot_interface: RobotInterface = field(default_factory=RobotInterface)
 
     @property
     def n_joints(self):
@@ -85,6 +88,7 @@ class Scenario:
         check_number("log_period", self.log_period, 0.0, self.duration / 2)
         self._validate_simulator()
         self._validate_plant_config()
+        self.robot_interface.validate("robot_interface", self.hardware.control_period)
         return self
 
     def _validate_simulator(self):

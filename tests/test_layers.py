@@ -9,7 +9,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RANK = {"analysis": 0, "systems": 0, "models": 0, "diagrams.config": 1, "diagrams.arm": 2,
         "diagrams.controllers": 2, "diagrams.hardware": 2, "diagrams.world": 2,
         "diagrams.scenario": 3, "diagrams.loop": 4, "diagrams.run": 5,
-        "diagrams.stability": 6, "diagrams.campaign": 7, "diagrams.studies": 7,
+        "diagrams.stability": 6, "diagrams.realtime": 6, "diagrams.campaign": 7, "diagrams.studies": 7,
         "diagrams.identification": 7,
         "diagrams.cli": 8}
 LIBRARY = ("analysis", "systems", "models", "diagrams")

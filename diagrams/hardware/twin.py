@@ -37,7 +37,9 @@ from pydrake.systems.sensors import RotaryEncoders
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import PassThrough, SharedPointerSystem
 
-from baxter_nash.systems import Backlash, JointFriction
+from pydrake.systems.controllers import InverseDynamics
+
+from baxter_nash.systems import Backlash, Gate, JointFriction
 
 from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, ArmDeviation, arm_plant
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
@@ -102,16 +104,29 @@ def robot_gravity_model(hardware, true_arm: ArmDeviation):
 
 
 def add_robot_gravity_compensation(builder, hardware, command, state, true_arm, seed,
-                                   gripper_opening=None):
+                                   gripper_opening=None, gate=None):
     """command + g(q), g from the robot's own model (Drake's InverseDynamics in
     gravity-compensation mode and an Adder, as Drake's simulated iiwa driver does); the
-    robot knows its gripper, not what the gripper holds."""
+    robot knows its gripper, not what the gripper holds. gate: an input port that
+    switches g off (0) or on (1), or None (always on)."""
     model = robot_gravity_model(hardware, true_arm)
     stream = TRUE_ARM_STREAM if hardware.gravity_model == "calibrated" else 0
     plant, _ = arm_plant(model, seed, stream, gripper_opening=gripper_opening)
     SharedPointerSystem.AddToBuilder(builder, plant)     # InverseDynamics keeps a reference
-    return add_plus_gravity(builder, plant, state, command, "robot_gravity_compensation",
-                            "robot_command")
+    if gate is None:
+        return add_plus_gravity(builder, plant, state, command, "robot_gravity_compensation",
+                                "robot_command")
+    gravity = builder.AddNamedSystem("robot_gravity_compensation", InverseDynamics(
+        plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
+    builder.Connect(state, gravity.get_input_port_estimated_state())
+    switch = builder.AddNamedSystem("robot_gravity_switch", Gate(command.size()))
+    builder.Connect(gravity.get_output_port_generalized_force(), switch.signal)
+    builder.ExportOutput(gravity.get_output_port_generalized_force(), "robot_gravity")
+    builder.Connect(gate, switch.gate)
+    total = builder.AddNamedSystem("robot_command", Adder(2, command.size()))
+    builder.Connect(command, total.get_input_port(0))
+    builder.Connect(switch.get_output_port(), total.get_input_port(1))
+    return total.get_output_port()
 
 
 def torque_lag(bandwidth_hz, n, plant_step):
@@ -128,13 +143,14 @@ def torque_lag(bandwidth_hz, n, plant_step):
 
 
 def add_command_path(builder, hardware, command, state, true_arm, effort_limits, seed,
-                     plant_step, gripper_opening=None):
-    """The hardware's way from the controller's command to the arm's actuation."""
+                     plant_step, gripper_opening=None, gate=None):
+    """The hardware's way from the controller's command to the arm's actuation (gate: the
+    output port switching the robot's gravity compensation, or None)."""
     held = add_command_hold(builder, hardware, command, plant_step)
     demanded = held
     if hardware.gravity_by_robot:
         demanded = add_robot_gravity_compensation(builder, hardware, held, state, true_arm,
-                                                  seed, gripper_opening)
+                                                  seed, gripper_opening, gate)
     applied = demanded
     if hardware.saturation:
         clip = builder.AddNamedSystem("effort_limits", Saturation(-effort_limits, effort_limits))
@@ -307,6 +323,7 @@ class HardwareInputs:
     plant_step: float                # 0: a continuous plant
     joint_names: tuple
     gripper_opening: typing.Optional[float] = None
+    gravity_gate: bool = False       # an input `gravity_gate` switches g(q) (the robot)
 
     @property
     def state(self):
@@ -329,10 +346,15 @@ class Twin(Diagram):
         builder.ExportInput(command.get_input_port(), "command")
         builder.ExportInput(state.get_input_port(), "arm_state")
         q = state.get_output_port()
+        gate = None
+        if inputs.gravity_gate:
+            gate = builder.AddNamedSystem("gravity_gate", PassThrough(1))
+            builder.ExportInput(gate.get_input_port(), "gravity_gate")
+            gate = gate.get_output_port()
         measured, self._sensors = add_sensing(builder, hardware, q, n, inputs.x0[:n])
         path = add_command_path(builder, hardware, command.get_output_port(), q,
                                 inputs.true_arm, inputs.effort_limits, inputs.seed,
-                                inputs.plant_step, inputs.gripper_opening)
+                                inputs.plant_step, inputs.gripper_opening, gate)
         force, friction = add_friction(builder, hardware, q, inputs.plant, inputs.arm,
                                        inputs.plant_step, inputs.joint_names, inputs.x0[:n])
         self.logged = _export(builder, path, command.get_output_port(), q, measured, friction)

@@ -102,7 +102,7 @@ class _Desired:
     vdot: OutputPort
 
 
-def _add_desired(builder, trajectory):
+def add_desired(builder, trajectory):
     source = builder.AddNamedSystem("desired_trajectory", DesiredTrajectory(trajectory))
     n = trajectory.n
     split = builder.AddNamedSystem("desired_parts", Demultiplexer([n, n, n]))
@@ -128,7 +128,7 @@ def controller_model_plant(scenario, gravity=True, damping=True):
                      gripper_opening=scenario.world.gripper_opening)[0]
 
 
-def _controller_models(builder, scenario):
+def controller_models(builder, scenario):
     def make(gravity=True, damping=True):
         plant = controller_model_plant(scenario, gravity, damping)
         SharedPointerSystem.AddToBuilder(builder, plant)     # the diagram owns it
@@ -138,7 +138,7 @@ def _controller_models(builder, scenario):
                    with_gravity, make)
 
 
-def _controller_inputs(scenario, desired, state, trajectory, arm_models, limits, x0):
+def controller_inputs(scenario, desired, state, trajectory, arm_models, limits, x0):
     hw = scenario.hardware
     age, command = hw.latency_samples()
     return ControllerInputs(
@@ -169,7 +169,7 @@ def scenario_plan(scenario):
     return plan
 
 
-def _check_gravity(scenario, outputs):
+def check_gravity(scenario, outputs):
     if scenario.hardware.gravity_by_robot and outputs.includes_gravity:
         raise ConfigError(
             f"hardware.gravity_compensation: 'robot' adds g(q) to every command, and the "
@@ -186,15 +186,17 @@ def _add_loggers(builder, period, ports):
     return loggers
 
 
-def _add_hardware(builder, scenario, parts, limits, x0):
+def add_hardware(builder, scenario, parts, limits, x0, gravity_gate=False):
+    """The scenario's hardware slot on the world's arm (gravity_gate: the twin takes an
+    input switching the robot's gravity compensation, as the robot process needs)."""
     return scenario.hardware.add_to(builder, HardwareInputs(
         plant=parts.plant, arm=parts.arm, true_arm=scenario.plant,
         effort_limits=limits["effort"], x0=x0, seed=scenario.seed,
         plant_step=scenario.plant_config.time_step, joint_names=models.ARM.short_names,
-        gripper_opening=scenario.world.gripper_opening))
+        gripper_opening=scenario.world.gripper_opening, gravity_gate=gravity_gate))
 
 
-def _actuate(builder, hardware, command, parts):
+def actuate(builder, hardware, command, parts):
     """The command through the hardware to the arm's actuation; the applied torque."""
     if hardware.command is not None:
         builder.Connect(command, hardware.command)
@@ -223,18 +225,18 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
     parts = world.add_to(builder, scenario)
     limits = models.arm_limits(parts.plant, parts.arm)
     check_trajectory(trajectory, limits["lower"], limits["upper"])
-    desired = _add_desired(builder, trajectory)
-    arm_models = _controller_models(builder, scenario)
+    desired = add_desired(builder, trajectory)
+    arm_models = controller_models(builder, scenario)
     state = parts.plant.get_state_output_port(parts.arm)
     x0 = initial_state(scenario, trajectory)
-    hardware = _add_hardware(builder, scenario, parts, limits, x0)
-    inputs = _controller_inputs(scenario, desired, hardware.measured, trajectory, arm_models,
+    hardware = add_hardware(builder, scenario, parts, limits, x0)
+    inputs = controller_inputs(scenario, desired, hardware.measured, trajectory, arm_models,
                                 limits, x0)
     outputs = scenario.controller.add_to(builder, inputs)
-    _check_gravity(scenario, outputs)
+    check_gravity(scenario, outputs)
     command = world.command_with_task(builder, outputs.torque, state, arm_models.with_gravity,
                                       plan)
-    applied = _actuate(builder, hardware, command, parts)
+    applied = actuate(builder, hardware, command, parts)
     logs = {"state": state, "tau": outputs.torque, **outputs.logs, **hardware.logs,
             **world.add_task(builder, parts, plan, scenario.plant_config.time_step)}
     for name, port in (("state", state), ("desired", desired.stacked),

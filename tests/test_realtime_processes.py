@@ -142,14 +142,12 @@ def test_a_restarted_controller_picks_the_task_up_where_the_robot_is(tmp_path, m
     second = _json(tmp_path / "second" / "drive.json")
     robot_report = _json(tmp_path / "robot" / "robot.json")
     changes = robot_report["mode_changes"]
-    torque_starts = [c["time_s"] for c in changes if c["mode"] == "torque"]
-    holding = [c["time_s"] for c in changes if c["mode"].startswith("holding")]
-    assert len(torque_starts) >= 2 and holding, out
-    first_span = (holding[0] - 0.2) - torque_starts[0]      # the first drive's task time
-    measured("task time the first drive reached, and where the second started [s]",
-             [first_span, second["task_start_s"]])
-    assert second["task_start_s"] > 1.0
-    assert abs(second["task_start_s"] - first_span) < 0.5
+    assert sum(c["mode"] == "torque" for c in changes) >= 2, out
     series = _series(tmp_path / "second")
+    start_gap = np.abs(series["q_des"][0] - series["q_measured"][0]).max()
+    measured("the second drive's start: task time [s], its distance from the arm [rad]",
+             [second["task_start_s"], start_gap])
+    assert second["task_start_s"] > 1.0                      # not back to the start
+    assert start_gap < 0.05                                  # where the arm is
     error = np.abs(series["q_des"] - series["q_measured"]).max(axis=1)
     assert error.max() < 0.1                                # no pull back to the start

@@ -114,6 +114,8 @@ def test_a_paused_state_stream_holds_then_tracking_resumes(tmp_path, measured):
     settled = series["t"] > series["t"][0] + 2.0
     assert error[settled].max() < 0.2
     assert report["status"] == "interrupted" and report["guard_trip"] is None
+    robot_changes = _json(tmp_path / "robot" / "robot.json")["mode_changes"]
+    assert robot_changes[-1]["mode"] == "position (commanded)"   # SIGTERM sent the hold
 
 
 def test_a_tenth_of_the_states_lost_keeps_the_error_bounded_and_reported(tmp_path, measured):
@@ -131,6 +133,7 @@ def test_a_tenth_of_the_states_lost_keeps_the_error_bounded_and_reported(tmp_pat
     assert 0.6 < report["state_messages_used"] < 0.92
     assert report["status"] == "ok"
     assert report["measured"]["tracking_error_max_rad"] < 0.2
+    assert robot_report["mode_changes"][-1]["mode"] == "position (commanded)"  # the end's hold
 
 
 def test_a_restarted_controller_picks_the_task_up_where_the_robot_is(tmp_path, measured):
@@ -147,7 +150,12 @@ def test_a_restarted_controller_picks_the_task_up_where_the_robot_is(tmp_path, m
     start_gap = np.abs(series["q_des"][0] - series["q_measured"][0]).max()
     measured("the second drive's start: task time [s], its distance from the arm [rad]",
              [second["task_start_s"], start_gap])
+    from baxter_nash.diagrams.loop.closed_loop import scenario_plan
+    from baxter_nash.diagrams.scenario import load_scenario
+    plan = scenario_plan(load_scenario(str(ROOT / "scenarios/realtime.yaml")))
+    to_the_start = np.abs(plan.trajectory.eval(0.0)[0] - series["q_measured"][0]).max()
+    measured("the arm's distance from the task's start [rad]", to_the_start)
     assert second["task_start_s"] > 1.0                      # not back to the start
-    assert start_gap < 0.05                                  # where the arm is
+    assert start_gap < 0.1 and start_gap < to_the_start / 3  # but where the arm is
     error = np.abs(series["q_des"] - series["q_measured"]).max(axis=1)
     assert error.max() < 0.1                                # no pull back to the start

@@ -473,7 +473,7 @@ def cmd_drive(args):
     if timing:
         print(f"  loop: compute p50 {timing['compute_ms']['p50']:.3f} ms, p99 "
               f"{timing['compute_ms']['p99']:.3f} ms; {timing['misses_per_10k']:.1f} misses per "
-              f"10^4 ticks; state age p50 {report['message_age_ms']['p50']:.2f} ms")
+              f"10^4 ticks; message age p50 {report['message_age_ms']['p50']:.2f} ms")
     print(f"  measured: final error {m['final_error_max_rad']:.2e} rad; held for "
           f"{report['ticks']['stale']} ticks on a stale state")
     if report["guard_trip"]:

@@ -22,13 +22,15 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from baxter_nash.systems.torque_interface import fill_position_command, fill_torque_command
+
 TORQUE, STALE, GUARD = 0.0, 1.0, 2.0
 MODE_NAMES = {TORQUE: "torque", STALE: "holding (stale joint state)",
               GUARD: "holding (guard tripped)"}
 JOINT_LIMIT, SPEED, NOT_FINITE = 1.0, 2.0, 3.0
 TRIP_NAMES = {JOINT_LIMIT: "joint limit", SPEED: "speed limit", NOT_FINITE: "state not finite"}
-# the state [mode, trip time, trip reason, tripped joint, stale ticks]
-_MODE, _TRIP_T, _TRIP_WHY, _TRIP_JOINT, _STALE_TICKS = range(5)
+# the state [mode, trip time, trip reason, tripped joint]
+_MODE, _TRIP_T, _TRIP_WHY, _TRIP_JOINT = range(4)
 
 
 class CommandGuard(LeafSystem):
@@ -50,11 +52,11 @@ class CommandGuard(LeafSystem):
         self.torque = self.DeclareVectorInputPort("torque", n)
         self.state = self.DeclareVectorInputPort("state", 2 * n)
         self.time_measured = self.DeclareVectorInputPort("time_measured", 1)
-        self._status = self.DeclareDiscreteState(BasicVector([TORQUE, -1.0, 0.0, -1.0, 0.0]))
+        self._status = self.DeclareDiscreteState(BasicVector([TORQUE, -1.0, 0.0, -1.0]))
         self._sent = self.DeclareDiscreteState(n)           # the last torque sent
         self._hold = self.DeclareDiscreteState(n)           # the last fresh position
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self.Update)
-        self._decision = self.DeclareVectorOutputPort("decision", 3 + n, self.CalcDecision)
+        self._decision = self.DeclareVectorOutputPort("decision", 4 + n, self.CalcDecision)
         self.DeclareAbstractOutputPort("command", lambda: AbstractValue.Make(
             drake.lcmt_iiwa_command()), self.CalcCommand)
         self.DeclareAbstractOutputPort("suppress", lambda: AbstractValue.Make(
@@ -87,9 +89,11 @@ class CommandGuard(LeafSystem):
         return 0.0, -1
 
     def CalcDecision(self, context, output):
-        mode, trip, tau = self._decide_now(context)
+        """[mode, trip reason, tripped joint, the state's age, torque (NaN: a hold)]."""
+        age = self._age(context)
+        mode, trip, tau = self._decide_now(context, age)
         why, joint = trip if trip is not None else (0.0, -1.0)
-        output.SetFromVector(np.concatenate([[mode, why, joint],
+        output.SetFromVector(np.concatenate([[mode, why, joint, age],
                                              np.full(self.n, np.nan) if tau is None else tau]))
 
     def _decide(self, context):
@@ -97,17 +101,17 @@ class CommandGuard(LeafSystem):
         `decision`)."""
         d = self._decision.Eval(context)
         return d[0], ((d[1], d[2]) if d[0] == GUARD else None), (
-            d[3:] if d[0] == TORQUE else None)
+            d[4:] if d[0] == TORQUE else None)
 
-    def _decide_now(self, context):
-        """(mode, trip (reason, joint), torque or None)."""
+    def _decide_now(self, context, age):
+        """(mode, trip (reason, joint), torque or None) for a state `age` s old."""
         status = context.get_discrete_state(self._status).get_value()
         if status[_MODE] == GUARD:
             return GUARD, (status[_TRIP_WHY], status[_TRIP_JOINT]), None
         why, joint = self._trip(self.state.Eval(context))
         if why:
             return GUARD, (why, joint), None
-        if self._age(context) > self.state_timeout:
+        if age > self.state_timeout:
             return STALE, None, None
         last = context.get_discrete_state(self._sent).get_value()
         tau = np.clip(self.torque.Eval(context), last - self.step, last + self.step)
@@ -115,15 +119,12 @@ class CommandGuard(LeafSystem):
 
     def CalcCommand(self, context, output):
         tau = self._decide(context)[2]
-        msg = output.get_mutable_value()
-        msg.utime = int(round(self._now(context) * 1e6))
+        utime = round(self._now(context) * 1e6)
         if tau is not None:
-            msg.num_joints, msg.joint_position = 0, []
-            msg.num_torques, msg.joint_torque = self.n, list(tau)
+            fill_torque_command(output.get_mutable_value(), utime, tau)
         else:
-            msg.num_joints = self.n
-            msg.joint_position = list(context.get_discrete_state(self._hold).get_value())
-            msg.num_torques, msg.joint_torque = 0, []
+            fill_position_command(output.get_mutable_value(), utime,
+                                  context.get_discrete_state(self._hold).get_value())
 
     def CalcSuppress(self, context, output):
         msg = output.get_mutable_value()
@@ -134,10 +135,10 @@ class CommandGuard(LeafSystem):
         output.SetAtIndex(0, self._decide(context)[0])
 
     def CalcAge(self, context, output):
-        output.SetAtIndex(0, self._age(context))
+        output.SetAtIndex(0, self._decision.Eval(context)[3])
 
     def CalcTorqueSent(self, context, output):
-        output.SetFromVector(self._decision.Eval(context)[3:])
+        output.SetFromVector(self._decision.Eval(context)[4:])
 
     def Update(self, context, discrete_state):
         mode, trip, tau = self._decide(context)
@@ -145,7 +146,6 @@ class CommandGuard(LeafSystem):
         if mode == GUARD and status[_MODE] != GUARD:
             status[_TRIP_T], (status[_TRIP_WHY], status[_TRIP_JOINT]) = context.get_time(), trip
         status[_MODE] = mode
-        status[_STALE_TICKS] += mode == STALE
         discrete_state.get_mutable_vector(self._status).SetFromVector(status)
         if tau is not None:
             discrete_state.get_mutable_vector(self._sent).SetFromVector(tau)
@@ -158,6 +158,3 @@ class CommandGuard(LeafSystem):
         if s[_MODE] != GUARD:
             return None
         return float(s[_TRIP_T]), TRIP_NAMES[s[_TRIP_WHY]], int(s[_TRIP_JOINT])
-
-    def stale_ticks(self, context):
-        return int(context.get_discrete_state(self._status).get_value()[_STALE_TICKS])

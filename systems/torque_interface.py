@@ -144,6 +144,22 @@ def decode_header(data):
     return np.array([float(drake.lcmt_header.decode(data).utime)])
 
 
+def fill_torque_command(msg, utime, torque):
+    """Make the lcmt_iiwa_command `msg` a TORQUE_MODE command (in place)."""
+    msg.utime = int(utime)
+    msg.num_joints, msg.joint_position = 0, []
+    msg.num_torques, msg.joint_torque = len(torque), [float(t) for t in torque]
+    return msg
+
+
+def fill_position_command(msg, utime, position):
+    """Make `msg` a POSITION_MODE command: hold `position` (in place)."""
+    msg.utime = int(utime)
+    msg.num_joints, msg.joint_position = len(position), [float(q) for q in position]
+    msg.num_torques, msg.joint_torque = 0, []
+    return msg
+
+
 def command_mode(msg, n):
     """(TORQUE_MODE, torque) or (POSITION_MODE, position) of an lcmt_iiwa_command for n
     joints (num_torques n: torque mode; num_torques 0 and num_joints n: position mode),

@@ -129,13 +129,17 @@ def test_the_watchdog_holds_the_last_fresh_position_then_resumes():
     _advance(guard, sim, ctx, 0.01, np.array([0.5, -0.5, 1.0]), x)
     msg = _sent(guard, ctx)
     assert msg.num_torques == N and np.allclose(msg.joint_torque, [0.5, -0.5, 1.0])
-    _advance(guard, sim, ctx, 0.02, np.array([0.5, -0.5, 1.0]), x + 0.05, age=0.5)  # stale
+    stale_ticks = 0
+    for k in range(1, 6):                                                   # stale
+        _advance(guard, sim, ctx, 0.01 + k * H, np.array([0.5, -0.5, 1.0]), x + 0.05, age=0.5)
+        stale_ticks += guard.GetOutputPort("mode").Eval(ctx)[0] == STALE
+        assert abs(guard.GetOutputPort("message_age").Eval(ctx)[0] - 0.5) < 0.05
     msg = _sent(guard, ctx)
     assert guard.GetOutputPort("mode").Eval(ctx)[0] == STALE
     assert msg.num_torques == 0 and np.allclose(msg.joint_position, x[:N])
     _advance(guard, sim, ctx, 0.03, np.array([0.5, -0.5, 1.0]), x)       # fresh again
     assert guard.GetOutputPort("mode").Eval(ctx)[0] == TORQUE
-    assert guard.stale_ticks(ctx) >= 4
+    assert stale_ticks >= 4
 
 
 def test_the_torque_rate_and_effort_limits():

@@ -30,7 +30,8 @@ from __future__ import annotations
 
 import drake
 
-from baxter_nash.systems.torque_interface import POSITION_MODE, TORQUE_MODE, command_mode
+from baxter_nash.systems.torque_interface import (POSITION_MODE, TORQUE_MODE, command_mode,
+                                                  fill_position_command, fill_torque_command)
 
 __all__ = ["POSITION_MODE", "TORQUE_MODE", "command_mode", "torque_command",
            "position_command", "suppress_message"]
@@ -38,20 +39,12 @@ __all__ = ["POSITION_MODE", "TORQUE_MODE", "command_mode", "torque_command",
 
 def torque_command(utime, torque):
     """A TORQUE_MODE command."""
-    msg = drake.lcmt_iiwa_command()
-    msg.utime = int(utime)
-    msg.num_joints, msg.joint_position = 0, []
-    msg.num_torques, msg.joint_torque = len(torque), [float(t) for t in torque]
-    return msg
+    return fill_torque_command(drake.lcmt_iiwa_command(), utime, torque)
 
 
 def position_command(utime, position):
     """A POSITION_MODE command: hold `position`."""
-    msg = drake.lcmt_iiwa_command()
-    msg.utime = int(utime)
-    msg.num_joints, msg.joint_position = len(position), [float(q) for q in position]
-    msg.num_torques, msg.joint_torque = 0, []
-    return msg
+    return fill_position_command(drake.lcmt_iiwa_command(), utime, position)
 
 
 def suppress_message(utime, seq):

@@ -24,7 +24,6 @@ from pydrake.systems.lcm import LcmPublisherSystem
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput
 
 from baxter_nash import models
-from baxter_nash.systems import lcm_copy
 from baxter_nash.systems import CommandGuard, LcmInbox
 
 from baxter_nash.diagrams.arm import arm_plant
@@ -48,29 +47,40 @@ class FirstState:
     data: bytes                      # the message as received
 
 
-def wait_for_state(lcm, channel, n, timeout_s, pump=None):
-    """The first joint state on `channel` (NoRobot after timeout_s of wall-clock time);
-    pump: called between polls (a robot in the same process, advanced a step)."""
-    got = []
+class StateWaiter:
+    """One subscription to the joint states that keeps the newest message's bytes (DrakeLcm
+    cannot unsubscribe, so it is made once and costs one assignment a message after)."""
 
-    def handler(data):
-        if got:
-            return          # (DrakeLcm keeps the subscription; later messages cost nothing)
-        msg = drake.lcmt_iiwa_status.decode(data)
-        if msg.num_joints == n and not got:
-            got.append(FirstState(msg.utime, np.array(msg.joint_position_measured),
-                                  np.array(msg.joint_velocity_estimated), data))
-    lcm.Subscribe(channel, handler)
-    deadline = time.monotonic() + timeout_s
-    while not got and time.monotonic() < deadline:
-        if pump is not None:
-            pump()
-        lcm.HandleSubscriptions(0 if pump else 50)
-    if not got:
+    def __init__(self, lcm, channel):
+        self.lcm, self.channel, self._data = lcm, channel, None
+        lcm.Subscribe(channel, self._receive)
+
+    def _receive(self, data):
+        self._data = data
+
+    def wait(self, n, timeout_s, pump=None):
+        """The next joint state of n joints (NoRobot after timeout_s of wall-clock time);
+        pump: called between polls (a robot in the same process, advanced a step)."""
+        self._data = None
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if pump is not None:
+                pump()
+            self.lcm.HandleSubscriptions(0 if pump else 50)
+            if self._data is not None:
+                msg = drake.lcmt_iiwa_status.decode(self._data)
+                if msg.num_joints == n:
+                    return FirstState(msg.utime, np.array(msg.joint_position_measured),
+                                      np.array(msg.joint_velocity_estimated), self._data)
+                self._data = None
         raise NoRobot(f"robot_interface.wait_for_robot_s: no joint state on channel "
-                      f"{channel!r} within {timeout_s:g} s; start `baxter-nash robot` with "
-                      "the same robot_interface.lcm_url first")
-    return got[0]
+                      f"{self.channel!r} within {timeout_s:g} s; start `baxter-nash robot` "
+                      "with the same robot_interface.lcm_url first")
+
+
+def wait_for_state(lcm, channel, n, timeout_s, pump=None):
+    """The first joint state on `channel` (StateWaiter.wait)."""
+    return StateWaiter(lcm, channel).wait(n, timeout_s, pump)
 
 
 def start_time(trajectory, q, initial_error, dt=0.01):
@@ -151,7 +161,6 @@ def build_drive(scenario, lcm, first: FirstState):
     hw, ri = scenario.hardware, scenario.robot_interface
     plan = scenario_plan(scenario)
     trajectory = plan.trajectory
-    lcm_copy.install()
     builder = DiagramBuilder()
     n = first.q.size
     inbox, state, stamp = _add_state(builder, lcm, ri.channels.state, n, hw.control_period)
@@ -206,17 +215,17 @@ def run_drive(scenario, lcm, stop, say=print):
     duration (or until stop()); a hold command is sent at the end either way."""
     from baxter_nash.diagrams.realtime.runner import make_simulator, run_realtime
     ri = scenario.robot_interface
-    first = wait_for_state(lcm, ri.channels.state, scenario.n_joints, ri.wait_for_robot_s)
+    waiter = StateWaiter(lcm, ri.channels.state)
+    first = waiter.wait(scenario.n_joints, ri.wait_for_robot_s)
     drive = build_drive(scenario, lcm, first)
     if drive.start >= scenario.duration:
         raise ConfigError(f"duration: {scenario.duration:g} s is not after the task time the "
                           f"robot is at ({drive.start:.2f} s); give a longer duration")
     say(f"drive: the robot is at t = {drive.start:.2f} s of the task; driving to "
         f"{scenario.duration:g} s")
-    drive.first = wait_for_state(lcm, ri.channels.state, scenario.n_joints,
-                                 ri.wait_for_robot_s)   # fresh: building took a while
+    drive.first = waiter.wait(scenario.n_joints, ri.wait_for_robot_s)  # fresh: building took a while
     sim = make_simulator(drive, scenario.seed)
-    clock = run_realtime(sim, drive, scenario.duration, scenario.hardware.control_period, stop)
+    clock = run_realtime(sim, drive, scenario.duration, stop)
     message = drive.inbox.get_output_port().Eval(
         drive.inbox.GetMyContextFromRoot(sim.get_context()))
     q = message[1:1 + scenario.n_joints]

@@ -16,7 +16,7 @@ import numpy as np
 
 from baxter_nash.systems.command_guard import GUARD, STALE, TORQUE
 
-from baxter_nash.diagrams.run.outputs import _writing
+from baxter_nash.diagrams.run.outputs import write_files, writing
 from baxter_nash.diagrams.scenario import dump_scenario
 from baxter_nash.diagrams.realtime.timing import timing_stats
 
@@ -27,15 +27,6 @@ ROBOT_SCHEMA, DRIVE_SCHEMA = "baxter-nash/robot/1", "baxter-nash/drive/1"
 def _log(logger, context):
     log = logger.FindLog(context)
     return log.sample_times(), log.data().T
-
-
-def _write_all(out, files):
-    out = Path(out)
-    paths = []
-    for name, write in files:
-        _writing(name, lambda: write(out / name))
-        paths.append(out / name)
-    return paths
 
 
 def robot_timeseries(run):
@@ -58,6 +49,8 @@ def mode_changes(t_mode, mode):
 
 
 def _lost_while_serving(run):
+    if run.robot.lost is None:
+        return 0
     served = run.simulator.get_context().get_time()
     period = run.robot.scenario.hardware.sensor_period
     return int(run.robot.lost[:int(served / period) + 1].sum())
@@ -78,7 +71,7 @@ def robot_report(run, series):
 
 def write_robot_outputs(run, out):
     series = robot_timeseries(run)
-    return _write_all(out, [
+    return write_files(out, [
         ("robot.json", lambda p: p.write_text(json.dumps(robot_report(run, series), indent=2)
                                               + "\n")),
         ("timeseries.npz", lambda p: np.savez_compressed(p, **series)),
@@ -155,11 +148,11 @@ def write_drive_outputs(run, out):
     from baxter_nash.diagrams.realtime.figures import drive_figures
     series = drive_timeseries(run)
     report = drive_report(run, series)
-    paths = _write_all(out, [
+    paths = write_files(out, [
         ("drive.json", lambda p: p.write_text(json.dumps(report, indent=2) + "\n")),
         ("timeseries.npz", lambda p: np.savez_compressed(p, **series)),
         ("config.yaml", lambda p: p.write_text(dump_scenario(run.drive.scenario)))])
-    paths += _writing("figures", lambda: drive_figures(series, report, Path(out) / "figures"))
+    paths += writing("figures", lambda: drive_figures(series, report, Path(out) / "figures"))
     return report, paths
 
 

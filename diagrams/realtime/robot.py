@@ -75,7 +75,10 @@ def hold_gains(plant, arm, q, bandwidth_hz):
 
 
 def lost_ticks(faults, period, duration, seed):
-    """Per sensor tick, whether the robot loses that joint-state message (seeded)."""
+    """Per sensor tick, whether the robot loses that joint-state message (seeded); None
+    without faults."""
+    if not faults.any:
+        return None
     ticks = int(math.ceil(duration / period)) + 2
     rng = np.random.default_rng([seed, 23])
     lost = rng.random(ticks) < faults.drop_fraction
@@ -94,7 +97,7 @@ class Robot:
     hardware: typing.Any
     loggers: dict
     x0: np.ndarray
-    lost: np.ndarray
+    lost: typing.Optional[np.ndarray]   # per sensor tick, None without faults
     wall_clock: typing.Any           # the WallClock's logger
 
     def set_initial_state(self, context):
@@ -182,7 +185,6 @@ def build_robot(scenario, lcm, duration):
     builder.Connect(interface.GetOutputPort("gravity_gate"), twin.GetInputPort("gravity_gate"))
     applied = actuate(builder, hardware, interface.GetOutputPort("torque"), parts)
     lost = lost_ticks(ri.state_faults, hw.sensor_period, duration, scenario.seed)
-    lost = lost if ri.state_faults.any else None
     _add_state_publisher(builder, lcm, ri.channels.state, n, hw.sensor_period,
                                      lost, StatePorts(
                                          measured=hardware.measured,
@@ -202,7 +204,7 @@ def build_robot(scenario, lcm, duration):
     diagram.set_name("baxter_robot")
     return Robot(diagram=diagram, scenario=scenario, plant=parts.plant, arm=parts.arm,
                  interface=interface, hardware=hardware,
-                 loggers=loggers, x0=x0, lost=np.zeros(0, bool) if lost is None else lost,
+                 loggers=loggers, x0=x0, lost=lost,
                  wall_clock=wall_clock)
 
 
@@ -245,5 +247,5 @@ def run_robot(scenario, lcm, duration, stop, say=print):
     events, check = _mode_events(robot, say)
     say(f"robot: serving on {scenario.robot_interface.lcm_url} for {duration:g} s, holding "
         "its position until a command arrives")
-    clock = run_realtime(sim, robot, duration, scenario.hardware.control_period, stop, check)
+    clock = run_realtime(sim, robot, duration, stop, check)
     return RobotRun(robot, sim, clock, events, stop.signal if stop() else None)

@@ -45,23 +45,15 @@ def make_simulator(loop, seed):
     return sim
 
 
-def epoch_now(t0, period):
-    """The wall-clock epoch that maps simulated time t onto the wall clock, epoch + t
-    (the logs' `wall` column): the work of tick t happens in the period before it is due
-    (see timing)."""
-    return time.time() - t0 - period
-
-
-def run_realtime(sim, loop, until, period, stop, every_chunk=None):
+def run_realtime(sim, loop, until, stop, every_chunk=None):
     """Advance in wall-clock time (Drake's pacing) to `until`, or until stop(), calling
     every_chunk(context) between chunks; the LoopClock, its log read."""
     ctx = sim.get_mutable_context()
     t0 = ctx.get_time()
     sim.Initialize()
-    epoch = epoch_now(t0, period)
     sim.set_target_realtime_rate(1.0)
     sim.ResetStatistics()
-    clock = LoopClock(t0, time.perf_counter(), epoch)
+    clock = LoopClock(t0, time.perf_counter())
     t = t0
     while t < until - 1e-12 and not stop():
         t = min(t + CHUNK_S, until)

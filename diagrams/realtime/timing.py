@@ -30,19 +30,20 @@ def add_wall_clock(builder, period):
 
 class LoopClock:
     """The run's pacing: the wall time (perf_counter) at which simulated time t0 was due,
-    the wall-clock epoch (time.time() = epoch + t), and the WallClock's log."""
+    and the WallClock's log."""
 
-    def __init__(self, t0, wall0, epoch):
-        self.t0, self.wall0, self.epoch = float(t0), float(wall0), float(epoch)
+    def __init__(self, t0, wall0):
+        self.t0, self.wall0 = float(t0), float(wall0)
         self.t = np.zeros(0)
         self.wall = np.zeros(0)
         self.offset = time.time() - time.perf_counter()     # epoch time = perf + offset
 
     def epoch_time(self, t):
         """The wall-clock time (s since the epoch) at which simulated times t were
-        computed, from the WallClock's log (epoch + t where it has none)."""
+        computed: the WallClock's log, or where it has too few samples, when they were
+        due."""
         if self.t.size < 2:
-            return self.epoch + np.asarray(t)
+            return self.wall0 + (np.asarray(t) - self.t0) + self.offset
         return np.interp(t, self.t, self.wall) + self.offset
 
     def read(self, logger, context):

@@ -13,7 +13,7 @@ from baxter_nash.diagrams.run.output_dir import OutputError
 from baxter_nash.diagrams.scenario import dump_scenario
 
 
-def _writing(name, write):
+def writing(name, write):
     try:
         return write()
     except OSError as exc:
@@ -33,15 +33,21 @@ def write_outputs(result, out_dir, replay=False):
         ("departures.txt", lambda p: p.write_text(
             "\n".join(f"- {line}" for line in departures(result.loop)) + "\n")),
     ]
-    paths = []
-    for name, write in steps:
-        _writing(name, lambda: write(out / name))
-        paths.append(out / name)
-    paths += _writing("figures", lambda: make_figures(result, out / "figures", result.ideal))
+    paths = write_files(out, steps)
+    paths += writing("figures", lambda: make_figures(result, out / "figures", result.ideal))
     if replay:
-        paths.append(_writing("replay.html",
+        paths.append(writing("replay.html",
                               lambda: finish_replay(result.loop, result, out / "replay.html")))
     return paths
+
+
+def write_files(out_dir, steps):
+    """Each (file name, write(path)) of steps into out_dir; their paths (OutputError
+    names a file that could not be written)."""
+    out = Path(out_dir)
+    for name, write in steps:
+        writing(name, lambda: write(out / name))
+    return [out / name for name, _ in steps]
 
 
 def write_json(data, path):
@@ -49,7 +55,7 @@ def write_json(data, path):
     text = json.dumps(data, indent=2)
     print(text)
     target = Path(path)
-    _writing(str(target), lambda: target.parent.mkdir(parents=True, exist_ok=True))
-    _writing(str(target), lambda: target.write_text(text + "\n"))
+    writing(str(target), lambda: target.parent.mkdir(parents=True, exist_ok=True))
+    writing(str(target), lambda: target.write_text(text + "\n"))
     print(f"wrote {target}")
     return text

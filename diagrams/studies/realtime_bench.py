@@ -69,7 +69,7 @@ def in_process(config, rate_hz, duration, extra_latency_s=0.0):
     return dict(command_latency_s=latency, final_error_max_rad=m["final_error_max_rad"],
                 tracking_error_rms_after_settling_max_rad=max(
                     m["tracking_error_rms_after_settling_rad"].values()),
-                status=m["status"]["status"] if isinstance(m.get("status"), dict) else None)
+                status=m["status"]["status"])
 
 
 def bench_realtime(config, rates, duration, busy_cases=(False, True)):

@@ -18,6 +18,7 @@ from baxter_nash.analysis.equilibria import find_equilibria
 from baxter_nash.analysis.lq_game import LQGame
 from baxter_nash.analysis.lyapunov import lyapunov_iterations, team_start
 from baxter_nash.analysis.newton import newton
+from baxter_nash.analysis.threads import small_matrices
 from baxter_nash.analysis.solution import (NashSolution, NashSolveError, SolverAttemptError,
                                            accept_solution)
 
@@ -107,6 +108,7 @@ def _auto(s, initial):
     return sol or s.dre("dre") or s.search()
 
 
+@small_matrices
 def solve_nash_care(game: LQGame, method="auto", initial=None, tol=1e-12, max_iter=None):
     """Stabilising solution of the coupled AREs (spec section 3).
 

@@ -12,6 +12,7 @@ from scipy.integrate import solve_ivp
 
 from baxter_nash.analysis.lq_game import LQGame
 from baxter_nash.analysis.solution import NashDRESolution, NashSolveError, SolverAttemptError
+from baxter_nash.analysis.threads import small_matrices
 
 
 def _unpack(y, game):
@@ -64,6 +65,7 @@ def dre_steady_state(game: LQGame, label, tau_max=None):
     return _unpack(sol.y_events[1][0], game)
 
 
+@small_matrices
 def solve_nash_dre(game: LQGame, horizon, rtol=1e-11, atol=1e-13):
     """Coupled DREs (26)-(29) on [0, horizon] with P_i(horizon) = 0, dense output.
 

@@ -18,7 +18,7 @@ import scipy.sparse.linalg as spla
 
 from baxter_nash.analysis.lq_game import LQGame
 from baxter_nash.analysis.lyapunov import lyapunov_solver
-from baxter_nash.analysis.solution import SolverAttemptError, accepted_tolerance
+from baxter_nash.analysis.solution import SolverAttemptError
 
 DENSE_LIMIT = 600     # unknowns N n(n+1)/2 up to which the Newton system is dense
 CHORD_BELOW = 1e-2    # relative residual below which the Jacobian is reused
@@ -86,12 +86,21 @@ def _jacobian_lu(game, P, Acl, basis):
 
 def _dense_step(game, F, lu, basis):
     """The Newton (or chord) step D, an (N, n, n) stack, from the LU factors."""
-    iu = basis[0]
-    n, N, m = game.n, game.N, len(iu[0])
-    d = sla.lu_solve(lu, -np.asarray(F)[:, iu[0], iu[1]].ravel(), check_finite=False)
-    D = np.zeros((N, n, n))
-    D[:, iu[0], iu[1]] = d.reshape(N, m)
-    return D + np.triu(D, 1).transpose(0, 2, 1)
+    upper, lower = _vech_indices(game.n)
+    N = game.N
+    d = sla.lu_solve(lu, -np.asarray(F).reshape(N, -1)[:, upper].ravel(), check_finite=False)
+    D = np.empty((N, game.n * game.n))
+    D[:, upper] = D[:, lower] = d.reshape(N, -1)
+    return D.reshape(N, game.n, game.n)
+
+
+def _vech_indices(n):
+    """Flat indices of the upper triangle of an n-by-n matrix, row by row, and of the
+    same entries mirrored below the diagonal."""
+    if ("vech", n) not in _BASIS_CACHE:
+        iu = np.triu_indices(n)
+        _BASIS_CACHE[("vech", n)] = (iu[0] * n + iu[1], iu[1] * n + iu[0])
+    return _BASIS_CACHE[("vech", n)]
 
 
 def _krylov_step(game, P, F, Acl, rtol):
@@ -155,6 +164,7 @@ def newton(game: LQGame, P0, tol, max_iter, label):
     basis = _sym_basis(game.n) if dense else None
     F = game.residuals(P)
     res = game.relative_residual_of(F)
+    floor = game.residual_floor(P)     # refreshed once the residual comes near it
     lu = None
     for it in range(1, max_iter + 1):
         if not np.isfinite(res):
@@ -177,8 +187,12 @@ def newton(game: LQGame, P0, tol, max_iter, label):
         elif rn > CHORD_BELOW:
             lu = None
         P, F, res = Pn, Fn, rn
-        if res <= accepted_tolerance(game, P, tol)[0]:
+        if res <= tol:
             return list(P), it
+        if res <= 1e3 * floor:
+            floor = game.residual_floor(P)
+            if res <= floor:
+                return list(P), it
         if res > 1e12:
             raise SolverAttemptError(f"{label}: diverged (relative residual {res:.3g}) at "
                                      f"iteration {it}")

@@ -1,8 +1,11 @@
 #!/usr/bin/env python
-"""The project's loops against an all-C++ Drake loop (diagrams.studies.performance): interleaved
-repetitions, the ratios, the controller step, the build and the start-up time, as JSON.
+"""Every performance figure and target of the project as one JSON (diagrams.studies.performance):
+the loops against the simplest all-C++ Drake loop of the same law (interleaved, one process),
+the Nash solve against Drake's LQR (also with both cores busy), the contact main job, a
+campaign's overhead and parallel efficiency; the reference loops' code is in that module.
 
-    .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--out FILE]
+    .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--campaign-runs 16]
+        [--no-contact] [--out FILE]
 """
 
 import argparse
@@ -20,13 +23,19 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repetitions", type=int, default=5, help="interleaved rounds (>= 1)")
     ap.add_argument("--twin", default="scenarios/baxter_twin.yaml", help="the twin scenario")
+    ap.add_argument("--campaign-runs", type=int, default=16,
+                    help="runs of the campaign measured (>= 2; 0 skips it)")
+    ap.add_argument("--no-contact", action="store_true", help="skip the contact main job")
     ap.add_argument("--out", default="outputs/bench_simulation.json", help="JSON file")
     args = ap.parse_args()
     if args.repetitions < 1:
         ap.error(f"--repetitions: {args.repetitions} is invalid; give at least 1")
+    if args.campaign_runs == 1 or args.campaign_runs < 0:
+        ap.error(f"--campaign-runs: {args.campaign_runs} is invalid; give 0 or at least 2")
     warnings.simplefilter("ignore", IndefiniteWeightWarning)
     ideal = Scenario(controller=Nash(preset="paper"))
-    result = benchmark(ideal, load_scenario(args.twin), args.repetitions)
+    result = benchmark(ideal, load_scenario(args.twin), args.repetitions,
+                       contact=not args.no_contact, campaign_runs=args.campaign_runs)
     write_json(result, args.out)
 
 

@@ -3,7 +3,6 @@ penetration and the first time the block touched the obstacle."""
 
 from __future__ import annotations
 
-import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -27,15 +26,17 @@ class ContactMonitor(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self.Update)
 
     def Update(self, context, discrete_state):
-        finger, touched, deepest = context.get_discrete_state(0).get_value()
+        record = discrete_state.get_mutable_vector(0).get_mutable_value()
+        record[:] = context.get_discrete_state(0).get_value()
         results = self.contact_results.Eval(context)
+        fingers, obstacle_pair = self.fingers, {self.block, self.obstacle}
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
-            pair = {int(info.bodyA_index()), int(info.bodyB_index())}
-            depth = float(info.point_pair().depth)
-            deepest = max(deepest, depth)
-            if pair & self.fingers:
-                finger = max(finger, depth)
-            if pair == {self.block, self.obstacle} and touched == NEVER:
-                touched = float(context.get_time())
-        discrete_state.get_mutable_vector(0).SetFromVector(np.array([finger, touched, deepest]))
+            depth = info.point_pair().depth
+            a, b = int(info.bodyA_index()), int(info.bodyB_index())
+            if depth > record[2]:
+                record[2] = depth
+            if (a in fingers or b in fingers) and depth > record[0]:
+                record[0] = depth
+            if record[1] == NEVER and {a, b} == obstacle_pair:
+                record[1] = context.get_time()

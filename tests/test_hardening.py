@@ -283,7 +283,7 @@ def test_a_value_that_passes_validation_runs_or_fails_in_one_line(capsys, work, 
 
     def fails(*args):
         raise RuntimeError("IntegratorBase: step size 1e-300 is below the minimum\nmore")
-    monkeypatch.setattr(sim, "_advance", fails)
+    monkeypatch.setattr(sim, "advance_checked", fails)
     assert_fails_cleanly(capsys, work, ["run", "--duration", "0.2", "--no-replay", "--out",
                                         str(work / "failed")],
                          ["the simulation failed at t = 0 s", "simulator_config.accuracy"])

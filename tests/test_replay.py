@@ -30,10 +30,16 @@ def test_replay_is_self_contained_and_small(replay_run):
     html = path.read_text()
     assert "<script src=\"http" not in html and "<link href=\"http" not in html
     assert 'src="http' not in html and "src='http" not in html
-    # The ghost arm is a second visualiser, fed by the desired trajectory, drawn in a
-    # translucent colour of its own (its model carries no colours, no torso).
-    ghost = result.loop.visualization.ghost_visualizer
-    assert result.loop.diagram.GetSubsystemByName(ghost.get_name()) is ghost
+    # The welded world runs without geometry and is drawn from its logs afterwards, by
+    # the arm and scene with geometry and the ghost arm, a second visualiser fed by the
+    # logged desired trajectory, in a translucent colour of its own (its model carries
+    # no colours, no torso).
+    assert result.loop.world_parts.scene_graph is None
+    assert isinstance(result.loop.visualization, replay.LoggedReplay)
+    drawing, _, _ = replay.drawing_of(result.scenario, replay.start_meshcat(), result.t,
+                                      result.q_des)
+    names = [s.get_name() for s in drawing.GetSystems()]
+    assert "logged_q_des" in names and "ghost_pose" in names and "scene_graph" in names
     assert replay.GHOST_COLOR.a() < 1.0
     urdf = replay._ghost_urdf()
     assert "<material" not in urdf and "torso_visual" not in urdf and "<collision" not in urdf

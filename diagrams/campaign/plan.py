@@ -208,6 +208,16 @@ def set_path(obj, path, value):
     return _with(obj, name, set_path(child, rest, value) if rest else value)
 
 
+def with_values(scenario, values):
+    """The scenario with each varied field (dotted path -> number) set, an integer
+    field rounded; not yet validated."""
+    for name, value in values.items():
+        current = get_path(scenario, name)
+        scenario = set_path(scenario, name, int(round(value)) if isinstance(current, int)
+                            and not isinstance(current, bool) else float(value))
+    return scenario
+
+
 class CampaignPlan:
     """A validated campaign, expanded: the grid points, the draws, and every run."""
 
@@ -322,11 +332,7 @@ class CampaignPlan:
         sample, point = rest % samples, rest // samples
         values = dict(zip(self.fixed_fields, self.points[point]))
         values.update(self.draws(sample))
-        scenario = dataclasses.replace(self.campaign.base, controller=self.controllers[controller])
-        for name, value in values.items():
-            current = get_path(scenario, name)
-            scenario = set_path(scenario, name, int(round(value)) if isinstance(current, int)
-                                and not isinstance(current, bool) else float(value))
+        scenario = with_values(self.base_of(controller), values)
         try:
             scenario.validate()
         except ConfigError as exc:
@@ -338,6 +344,10 @@ class CampaignPlan:
 
     def runs(self):
         return list(self._runs)
+
+    def base_of(self, controller):
+        """The base scenario with controller `controller` (an index of the list)."""
+        return dataclasses.replace(self.campaign.base, controller=self.controllers[controller])
 
     def command(self, index, campaign_file, out_dir):
         return (f"baxter-nash campaign {campaign_file} --run {index} --out "

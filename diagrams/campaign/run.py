@@ -10,6 +10,7 @@ raises is recorded with status `error`.
 """
 
 import contextlib
+import functools
 import json
 import logging
 import os
@@ -32,6 +33,12 @@ STATUS = {"ok": "ok", "diverged": "unstable", "left_joint_limits": "limits",
 DROPPED = ("config", "versions", "schema", "joints", "ideal", "status", "controller")
 WORKERS_MAX = 256
 DASHBOARD = ":0"     # a free port: None still binds 8787, and a second campaign warns
+# Dask's own sampling in every worker (a stack profile every 10 ms, a GIL probe every
+# 1 ms, the memory read every 100 ms) costs CPU the runs need when a worker has each
+# core: off, or rarer, for our LocalCluster.
+QUIET_WORKERS = {"distributed.worker.profile.enabled": False,
+                 "distributed.admin.system-monitor.gil.enabled": False,
+                 "distributed.worker.memory.monitor-interval": "1s"}
 
 
 def run_row(scenario, plan=None):
@@ -66,12 +73,23 @@ def _metrics_row(metrics):
     return row
 
 
-def execute(scenario_yaml, plan_arrays):
-    """The worker's task: a run from its scenario's YAML and the plan's arrays."""
+@functools.lru_cache(maxsize=16)
+def _base_scenario(base_yaml):
+    """A base scenario parsed once per worker (its YAML costs 10 % of a short run)."""
     from baxter_nash.diagrams.scenario import load_scenario_text
+    return load_scenario_text(base_yaml, "campaign base")
+
+
+def execute(base_yaml, values, plan_arrays):
+    """The worker's task: a run from its base scenario's YAML, its varied values (plain
+    numbers, campaign.plan.with_values) and the plan's arrays, on one BLAS thread (a
+    worker per core: more threads would only contend for the cores)."""
+    from baxter_nash.analysis.threads import one_blas_thread
+    from baxter_nash.diagrams.campaign.plan import with_values
     from baxter_nash.diagrams.loop.task import plan_from_arrays
-    scenario = load_scenario_text(scenario_yaml, "campaign run")
-    return run_row(scenario, None if plan_arrays is None else plan_from_arrays(plan_arrays))
+    scenario = with_values(_base_scenario(base_yaml), values).validate()
+    with one_blas_thread():
+        return run_row(scenario, None if plan_arrays is None else plan_from_arrays(plan_arrays))
 
 
 def _plans(runs):
@@ -128,12 +146,24 @@ def dask_client(workers=None, scheduler=None):
         with client:
             yield client
         return
+    import dask
     n = workers or os.cpu_count() or 1
-    with _workers_ignore_sigint():
+    with _workers_ignore_sigint(), dask.config.set(QUIET_WORKERS):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=DASHBOARD, silence_logs=logging.ERROR)
     with cluster, Client(cluster) as client:
+        client.run(warm_worker)
         yield client
+
+
+def warm_worker():
+    """Import what a run needs and take one short run of the default scenario, once
+    per worker as the cluster starts (about 2 s a process, which each worker's first
+    run would otherwise pay)."""
+    import dataclasses
+    from baxter_nash.diagrams.scenario import Scenario
+    scenario = Scenario()
+    run_row(dataclasses.replace(scenario, duration=0.1, trajectory_duration=0.1))
 
 
 @contextlib.contextmanager
@@ -170,11 +200,13 @@ def _killed_row(exc):
             "wall_time_s": None}
 
 
-def _submit(client, runs, plans):
+def _submit(client, plan, runs, plans):
     from baxter_nash.diagrams.loop.closed_loop import plan_inputs
     from baxter_nash.diagrams.scenario import dump_scenario
     shared = {key: client.scatter([arrays], broadcast=True)[0] for key, arrays in plans.items()}
-    return {client.submit(execute, dump_scenario(r.scenario), shared[plan_inputs(r.scenario)],
+    bases = {c: dump_scenario(plan.base_of(c)) for c in {r.controller for r in runs}}
+    return {client.submit(execute, bases[r.controller], r.values,
+                          shared[plan_inputs(r.scenario)],
                           key=f"baxter-nash-run-{r.index}-{os.getpid()}-{time.time_ns()}",
                           pure=False): r for r in runs}
 
@@ -226,7 +258,7 @@ def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers
         with (contextlib.nullcontext(client) if client is not None
               else dask_client(workers, scheduler)) as c:
             n_workers = len(c.scheduler_info()["workers"])
-            futures = _submit(c, todo, plans)
+            futures = _submit(c, plan, todo, plans)
             try:
                 _gather(c, futures, store, progress, written, plan.size, len(done))
             finally:

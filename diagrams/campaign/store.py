@@ -4,11 +4,13 @@
     DIR/campaign.yaml           the campaign, base inline (what --resume checks against)
     DIR/results.parquet         one row per finished run, rewritten as runs finish
     DIR/sessions.json           each invocation that ran runs: how many, workers, wall time
-    DIR/.parts/run-NNNNNN.parquet   a run finished since the last rewrite
+    DIR/.parts/rows.jsonl       the runs finished since the last rewrite, a line each
 
-Each finished run is written at once as its own part file (atomically), and the parts
-are merged into results.parquet every few seconds and at the end, so a kill loses only
-the runs in flight; a table read back keeps each index once.
+Each finished run is appended at once to the part file as one JSON line, flushed (a
+line torn by a kill is skipped on reading), and the parts are merged into
+results.parquet every few seconds and at the end, so a kill loses only the runs in
+flight; a table read back keeps each index once. (A Parquet file per run cost 10 ms of
+the main process a run, a twentieth of a core beside two workers; a line costs 0.1 ms.)
 """
 
 import json
@@ -28,6 +30,7 @@ RESULTS = "results.parquet"
 SESSIONS = "sessions.json"
 CAMPAIGN = "campaign.yaml"
 PARTS = ".parts"
+ROWS = "rows.jsonl"
 LEADING = ("index", "controller", "point", "sample", "status", "error", "wall_time_s")
 TIMING = ("wall_time_s", "real_time_factor")      # the only columns that differ between runs
 MERGE_EVERY_S = 5.0
@@ -74,13 +77,18 @@ class ResultStore:
             self.parts.mkdir(exist_ok=True)
         self._by_index = self._read()
         self._merged_at = time.monotonic()
+        self._lines = None
 
     def _read(self):
         rows = {}
         if (self.dir / RESULTS).exists():
             rows.update({r["index"]: r for r in pq.read_table(self.dir / RESULTS).to_pylist()})
-        for part in sorted(self.parts.glob("run-*.parquet")):
-            for r in pq.read_table(part).to_pylist():
+        if (self.parts / ROWS).exists():
+            for line in (self.parts / ROWS).read_text().splitlines():
+                try:
+                    r = json.loads(line)
+                except ValueError:          # the line a kill tore
+                    continue
                 rows[r["index"]] = r
         return rows
 
@@ -93,19 +101,23 @@ class ResultStore:
         return set(self._by_index)
 
     def add(self, row):
-        _write_atomic(_table([row]), self.parts / f"run-{row['index']:06d}.parquet")
+        if self._lines is None:
+            self._lines = open(self.parts / ROWS, "a")
+        self._lines.write(json.dumps(row) + "\n")
+        self._lines.flush()
         self._by_index[row["index"]] = row
         if time.monotonic() - self._merged_at > MERGE_EVERY_S:
             self.merge()
 
     def merge(self):
-        """Fold the part files into results.parquet (then remove them)."""
-        parts = sorted(self.parts.glob("run-*.parquet"))
+        """Fold the part file into results.parquet (then empty it)."""
         rows = self.rows()
         if rows:
             _write_atomic(_table(rows), self.dir / RESULTS)
-        for part in parts:
-            part.unlink(missing_ok=True)
+        if self._lines is not None:
+            self._lines.close()
+            self._lines = None
+        (self.parts / ROWS).unlink(missing_ok=True)
         self._merged_at = time.monotonic()
         return rows
 

@@ -31,7 +31,7 @@ from baxter_nash.diagrams.arm import arm_plant
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.controllers import ControllerInputs, ControllerOutputs
 from baxter_nash.diagrams.hardware.twin import HardwareInputs, HardwarePorts
-from baxter_nash.diagrams.loop.replay import Visualization, add_visualization
+from baxter_nash.diagrams.loop.replay import Visualization, visualize
 from baxter_nash.diagrams.loop.task import Plan, plan_pick_and_place
 from baxter_nash.diagrams.scenario import Scenario
 from baxter_nash.diagrams.world import WorldParts
@@ -245,7 +245,7 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
     loggers = _add_loggers(builder, scenario.log_period, logs) if log else {}
     visualization = None
     if meshcat is not None:
-        visualization = add_visualization(builder, parts, meshcat, desired.q)
+        visualization = visualize(builder, parts, meshcat, desired.q)
     diagram = builder.Build()
     diagram.set_name(f"{type(scenario.controller).__name__.lower()}_pick_and_place")
     return ClosedLoop(diagram=diagram, plant=parts.plant, arm=parts.arm,

@@ -4,6 +4,11 @@ The recording shows the simulated arm and the scene, a translucent "ghost" arm p
 at q_des (a second, visual-only plant driven by the desired trajectory), and the
 block, which rests on the table, travels with the gripper between grasp and release,
 and stays on the place marker after release.
+
+A world simulated with its geometry (the contact world) is recorded while it runs,
+with its contact forces. The welded world is simulated without geometry (nothing in it
+collides), so its run is drawn afterwards from the logs: a drawing plant with the same
+arm and scene is posed at each logged frame and published at that frame's time.
 """
 
 from __future__ import annotations
@@ -18,7 +23,10 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+from pydrake.trajectories import PiecewisePolynomial
 
 from baxter_nash import models
 from baxter_nash.models import generate as scene
@@ -56,10 +64,26 @@ def _ghost_urdf():
 
 @dataclass
 class Visualization:
+    """Visualisers recording a run as it is simulated."""
+
     meshcat: Meshcat
     robot_visualizer: MeshcatVisualizer
     ghost_visualizer: MeshcatVisualizer
     ghost_plant: MultibodyPlant
+
+
+@dataclass
+class LoggedReplay:
+    """A run to draw after it ends, from its logs (a world simulated without geometry)."""
+
+    meshcat: Meshcat
+
+
+def visualize(builder, world, meshcat, q_desired):
+    """Record while simulating when the world has geometry; else draw from the logs."""
+    if world.scene_graph is None:
+        return LoggedReplay(meshcat)
+    return add_visualization(builder, world, meshcat, q_desired)
 
 
 def start_meshcat():
@@ -97,10 +121,38 @@ def start_recording(visualization):
                                          set_visualizations_while_recording=False)
 
 
+def drawing_of(scenario, meshcat, t, q_des):
+    """The run's arm and scene, with geometry, and the ghost fed from the logged q_des:
+    (diagram, its plant, the arm) to pose frame by frame."""
+    from baxter_nash.diagrams.world.welded import add_welded_world
+    builder = DiagramBuilder()
+    world = add_welded_world(builder, scenario, geometry=True)
+    ghost_path = builder.AddNamedSystem("logged_q_des", TrajectorySource(
+        PiecewisePolynomial.FirstOrderHold(t, q_des.T)))
+    add_visualization(builder, world, meshcat, ghost_path.get_output_port())
+    return builder.Build(), world.plant, world.arm
+
+
+def draw_logged(meshcat, scenario, result):
+    """Record the logged run: the arm at the logged q, the ghost at q_des, each replay
+    frame at its own time (the logged sample nearest to it)."""
+    diagram, plant, arm = drawing_of(scenario, meshcat, result.t, result.q_des)
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    meshcat.StartRecording(frames_per_second=REPLAY_FPS, set_visualizations_while_recording=False)
+    for t in np.arange(0.0, result.t[-1] + 1e-9, 1.0 / REPLAY_FPS):
+        k = int(np.argmin(np.abs(result.t - t)))
+        context.SetTime(float(t))
+        plant.SetPositions(plant_context, arm, result.q[k])
+        diagram.ForcedPublish(context)
+
+
 def finish_replay(loop, result, path):
     """Record the block's motion, stop recording and write the static HTML to `path`."""
     meshcat = loop.visualization.meshcat
     plan = loop.plan
+    if isinstance(loop.visualization, LoggedReplay):
+        draw_logged(meshcat, loop.scenario, result)
     if loop.world_parts.gripper is None:       # the welded world: move the block's picture
         _script_block(meshcat, loop, result, plan)
     meshcat.StopRecording()

@@ -11,7 +11,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import EventStatus
 
 from baxter_nash import models
 from baxter_nash.analysis import running_costs
@@ -135,52 +134,120 @@ def make_simulator(loop: ClosedLoop, x0=None):
     return sim
 
 
-def limits_monitor(loop, status):
-    """A Simulator monitor that ends the run when the arm leaves its limits or diverges.
-
-    Called after every step (24,000 times in a 1 kHz run), so the usual case is one fused
-    comparison of the state against its bounds (a NaN fails it too); only a state out of
-    bounds is examined joint by joint."""
-    lim = loop.limits
-    lower, upper = lim["lower"] - LIMIT_MARGIN_RAD, lim["upper"] + LIMIT_MARGIN_RAD
-    speed = DIVERGED_SPEED * lim["velocity"]
-    low, high = np.concatenate([lower, -speed]), np.concatenate([upper, speed])
-    n, plant, arm = loop.n, loop.plant, loop.arm
-    names = models.ARM.short_names
-    keep_going = EventStatus.DidNothing()
-
-    def stop(root, x):
-        q, v = x[:n], x[n:]
-        fast = ~np.isfinite(v) | (np.abs(v) > speed)
-        if not np.all(np.isfinite(q)) or np.any(fast):
-            k = int(np.argmax(fast | ~np.isfinite(q)))
-            status.__init__("diverged", float(root.get_time()), names[k],
-                            f"joint speed {v[k]:.3g} rad/s, over {DIVERGED_SPEED:g} times "
-                            "its limit")
-        else:
-            k = int(np.argmax((q < lower) | (q > upper)))
-            status.__init__("left_joint_limits", float(root.get_time()), names[k],
-                            f"{names[k]} at {q[k]:.4f} rad, limits [{lim['lower'][k]:.4f}, "
-                            f"{lim['upper'][k]:.4f}]")
-        return EventStatus.ReachedTermination(None, status.detail)
-
-    def monitor(root):
-        x = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(root), arm)
-        if (x >= low).all() and (x <= high).all():
-            return keep_going
-        return stop(root, x)
-    return monitor
+CHECK_PERIOD = 0.25         # s of simulated time between checks of the limits
 
 
-def _advance(sim, duration, progress):
-    if progress is None:
-        return sim.AdvanceTo(duration)
-    for t in np.append(np.arange(1.0, duration, 1.0), duration):
-        result = sim.AdvanceTo(float(t))
-        progress(float(t), duration)
-        if result.reason() != result.ReturnReason.kReachedBoundaryTime:
-            return result
-    return result
+class LimitsCheck:
+    """Whether the arm has left its limits or diverged, checked every CHECK_PERIOD on
+    the state logged since the last check and on the state reached.
+
+    The arm leaves its limits LIMIT_MARGIN_RAD past them; it has diverged when a speed
+    exceeds DIVERGED_SPEED times its limit or the state is not finite. Checking the
+    logged samples finds the first one outside, at the log's resolution; a run is then
+    stopped at the end of that period and its logs end at that sample. Checking a
+    stretch at a time costs a few Python calls a period where a per-step monitor would
+    cost one a step (24,000 in a 1 kHz run, a tenth of its time)."""
+
+    def __init__(self, loop):
+        lim = loop.limits
+        self.lower = lim["lower"] - LIMIT_MARGIN_RAD
+        self.upper = lim["upper"] + LIMIT_MARGIN_RAD
+        self.speed = DIVERGED_SPEED * lim["velocity"]
+        self.bounds = lim
+        self.loop = loop
+        self.checked = 0                      # log samples already checked
+        self.status = RunStatus()
+        low = np.concatenate([self.lower, -self.speed])
+        high = np.concatenate([self.upper, self.speed])
+        self.middle, self.half_width = (high + low) / 2, (high - low) / 2
+
+    def departure(self, t, X):
+        """The first row of X (states at times t) outside, as a RunStatus, or None."""
+        if np.maximum.reduce(np.abs(X - self.middle) - self.half_width, axis=None) <= 0.0:
+            return None                       # the usual case, in three operations
+        n = self.loop.n
+        q, v = X[:, :n], X[:, n:]
+        fast = ~np.isfinite(v) | (np.abs(v) > self.speed) | ~np.isfinite(q)
+        out = fast | (q < self.lower) | (q > self.upper)
+        rows = np.flatnonzero(out.any(axis=1))
+        if not len(rows):
+            return None
+        r = int(rows[0])
+        names = models.ARM.short_names
+        if fast[r].any():
+            k = int(np.argmax(fast[r]))
+            return RunStatus("diverged", float(t[r]), names[k],
+                             f"joint speed {v[r, k]:.3g} rad/s, over {DIVERGED_SPEED:g} "
+                             "times its limit")
+        k = int(np.argmax(out[r]))
+        return RunStatus("left_joint_limits", float(t[r]), names[k],
+                         f"{names[k]} at {q[r, k]:.4f} rad, limits "
+                         f"[{self.bounds['lower'][k]:.4f}, {self.bounds['upper'][k]:.4f}]")
+
+    def __call__(self, context):
+        """Check the period just simulated; True when the run must stop."""
+        return self.logged(context) or self.reached(context)
+
+    def logged(self, context):
+        """Check the samples logged since the last check; True at a departure."""
+        logger = self.loop.loggers.get("state")
+        if logger is not None:
+            log = logger.FindLog(context)
+            t, X = log.sample_times()[self.checked:], log.data()[:, self.checked:].T
+            self.checked += len(t)
+            found = self.departure(t, X)
+            if found is not None:
+                self.status = found
+                return True
+        return False
+
+    def reached(self, context):
+        """Check the state reached; True at a departure (then logged, where the loop's
+        outputs can still be computed)."""
+        plant = self.loop.plant
+        x = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(context), self.loop.arm)
+        found = self.departure([context.get_time()], x[None, :])
+        if found is None:
+            return False
+        self.status = found
+        try:
+            self.loop.diagram.ForcedPublish(context)        # the logs end at the stop
+        except RuntimeError:                                # e.g. a torque already NaN
+            pass
+        return True
+
+    def failed(self, context):
+        """After Drake's simulator failed: True when a logged state (one the simulator
+        had accepted; a failed step may leave a trial state in the context) shows the
+        run had left its limits or diverged (then the failure is that)."""
+        return self.logged(context)
+
+
+def check_times(duration, log_period):
+    """The ends of the checked periods, then `duration`: whole multiples of the log
+    period about CHECK_PERIOD apart, computed as Drake computes its periodic event
+    times (k times the period) so that they add no integration step; with a log period
+    longer than CHECK_PERIOD, every CHECK_PERIOD (a binary fraction: multiples of it
+    hit the log's instants exactly)."""
+    period = log_period if log_period <= CHECK_PERIOD else CHECK_PERIOD
+    every = max(1, round(CHECK_PERIOD / period))
+    k = np.arange(every, int(duration / period) + 1, every)
+    ends = k * period
+    return np.append(ends[ends < duration], duration)
+
+
+def advance_checked(sim, duration, check, log_period, progress=None):
+    """Advance to `duration` a checked period at a time (`check_times`), stopping when
+    check(context) says so; progress(t, duration) about every simulated second."""
+    ends = check_times(duration, log_period)
+    reported = 0.0
+    for t in ends:
+        sim.AdvanceTo(float(t))
+        if check(sim.get_context()):
+            return
+        if progress is not None and (t - reported >= 1.0 - 1e-9 or t == duration):
+            progress(float(t), duration)
+            reported = float(t)
 
 
 class SimulationError(RuntimeError):
@@ -204,12 +271,14 @@ def _failure(scenario, sim, exc):
             f"{str(exc).strip().splitlines()[0]}; the likely field: {fields}")
 
 
-def _logged(loop, ctx):
-    """The logs' times and data; a forced final sample at an instant already logged (a
-    run stopped on a logging instant) is dropped."""
+def _logged(loop, ctx, until=None):
+    """The logs' times and data, up to `until` when given (where a run was stopped); a
+    forced final sample at an instant already logged is dropped."""
     logs = {name: lg.FindLog(ctx) for name, lg in loop.loggers.items()}
     t = logs["state"].sample_times()
     keep = np.concatenate([[True], np.diff(t) > 0]) if len(t) else np.zeros(0, dtype=bool)
+    if until is not None:
+        keep &= t <= until
     return t[keep], {name: log.data().T[keep] for name, log in logs.items()}
 
 
@@ -217,21 +286,21 @@ def run_loop(loop: ClosedLoop, progress=None):
     """Simulate a built loop for its scenario's duration; the SimulationResult (metrics
     not yet computed, see diagrams.run.metrics)."""
     sim = make_simulator(loop)
-    status = RunStatus()
-    sim.set_monitor(limits_monitor(loop, status))
-    if loop.visualization is not None:
-        from baxter_nash.diagrams.loop.replay import start_recording
+    check = LimitsCheck(loop)
+    from baxter_nash.diagrams.loop.replay import Visualization, start_recording
+    if isinstance(loop.visualization, Visualization):
         start_recording(loop.visualization)
     sim.Initialize()
     wall0 = time.perf_counter()
     try:
-        _advance(sim, loop.scenario.duration, progress)
+        advance_checked(sim, loop.scenario.duration, check, loop.scenario.log_period,
+                        progress)
     except RuntimeError as exc:
-        raise SimulationError(_failure(loop.scenario, sim, exc)) from None
+        if not check.failed(sim.get_context()):     # not a run that had left its limits
+            raise SimulationError(_failure(loop.scenario, sim, exc)) from None
     wall = time.perf_counter() - wall0
-    if not status.ok:                  # the logs end where the monitor stopped the run
-        loop.diagram.ForcedPublish(sim.get_context())
-    t, data = _logged(loop, sim.get_context())
+    status = check.status
+    t, data = _logged(loop, sim.get_context(), None if status.ok else status.time_s)
     n = loop.n
     state = data.pop("state")
     desired = np.array([np.concatenate(loop.trajectory.eval(tk)[:2]) for tk in t])

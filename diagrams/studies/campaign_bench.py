@@ -42,32 +42,29 @@ def bare_seconds_per_run(plan):
     return (time.perf_counter() - start) / len(runs)
 
 
-def cluster_start_seconds(workers):
-    start = time.perf_counter()
-    with dask_client(workers) as client:
-        client.wait_for_workers(workers)
-    return time.perf_counter() - start
-
-
 def bench_campaign(runs=32, duration=4.0, workers=(1, 2)):
-    """Runs per second per worker count (cluster start included and excluded), the
-    parallel efficiency of the largest count, and the per-run overhead."""
+    """Runs per second per worker count (the cluster's start, its workers' imports
+    included, timed apart: the campaign then runs on the started cluster), the
+    parallel efficiency of the largest count, and the per-run overhead against bare
+    `simulate` calls in one process."""
     out = {"runs": runs, "duration_s": duration, "workers": {}}
     with tempfile.TemporaryDirectory() as tmp:
         plan = _plan(runs, duration, tmp)
         bare = bare_seconds_per_run(plan)
         for w in workers:
-            start_s = cluster_start_seconds(w)
-            t0 = time.perf_counter()
-            run_campaign(plan, Path(tmp) / f"w{w}", workers=w)
-            wall = time.perf_counter() - t0
-            out["workers"][w] = dict(wall_s=wall, cluster_start_s=start_s,
-                                     runs_per_s=runs / wall,
-                                     runs_per_s_after_start=runs / (wall - start_s))
+            start = time.perf_counter()
+            with dask_client(w) as client:
+                start_s = time.perf_counter() - start
+                t0 = time.perf_counter()
+                run_campaign(plan, Path(tmp) / f"w{w}", client=client)
+                wall = time.perf_counter() - t0
+            out["workers"][w] = dict(campaign_s=wall, cluster_start_s=start_s,
+                                     runs_per_s=runs / wall)
     one, most = out["workers"][workers[0]], out["workers"][workers[-1]]
     out["bare_simulate_s_per_run"] = bare
-    out["campaign_s_per_run_one_worker"] = (one["wall_s"] - one["cluster_start_s"]) / runs
+    out["campaign_s_per_run_one_worker"] = one["campaign_s"] / runs
     out["overhead_s_per_run"] = out["campaign_s_per_run_one_worker"] - bare
-    out["parallel_efficiency"] = (most["runs_per_s_after_start"]
-                                  / (workers[-1] / workers[0] * one["runs_per_s_after_start"]))
+    out["overhead_fraction_of_bare_run"] = out["overhead_s_per_run"] / bare
+    out["parallel_efficiency"] = most["runs_per_s"] / (workers[-1] / workers[0]
+                                                        * one["runs_per_s"])
     return out

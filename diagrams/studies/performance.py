@@ -1,12 +1,13 @@
 """What scripts/bench_simulation.py measures: the project's loops against an all-C++
 Drake loop on the same plant, trajectory, integrator and scenario.
 
-The all-C++ reference: the plan's quintics as a Drake `PiecewisePolynomial` in a
-`TrajectorySource`, Drake's `InverseDynamicsController` with the Nash game's equivalent
-per-joint gains (it tracks identically, see InverseDynamicsPD), the same world's plant,
-and optionally the run's logging (state, torque, desired, at the scenario's log
-period). On the twin's 1 kHz loop the reference samples the same controller with a
-ZeroOrderHold into the same discrete plant, without the twin's other effects.
+The all-C++ reference is the simplest loop that computes the same law: a plant of the
+same true arm alone (no scene, no SceneGraph), the plan's quintics as a Drake
+`PiecewisePolynomial` in a `TrajectorySource`, Drake's `InverseDynamicsController` with
+the Nash game's equivalent per-joint gains (it tracks identically, see
+InverseDynamicsPD), and optionally logging at the scenario's log period (state, torque,
+desired). On the twin's 1 kHz loop the reference samples the same law with a
+ZeroOrderHold into the same discrete arm, without the twin's other effects.
 """
 
 import statistics
@@ -16,6 +17,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.multibody.plant import ApplyMultibodyPlantConfig, MultibodyPlant
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.controllers import InverseDynamics, InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
@@ -25,9 +27,8 @@ from pydrake.systems.primitives import (Adder, Demultiplexer, LogVectorOutput, M
 
 from baxter_nash.diagrams.loop.closed_loop import build_closed_loop, initial_state, scenario_plan
 from baxter_nash.diagrams.controllers import Nash
-from baxter_nash.diagrams.run.simulate import RunStatus, limits_monitor, make_simulator
-from baxter_nash.diagrams.arm import arm_plant
-from baxter_nash.diagrams.world.welded import add_welded_world
+from baxter_nash.diagrams.run.simulate import LimitsCheck, advance_checked, make_simulator
+from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, add_arm, arm_plant
 
 
 @dataclass
@@ -41,13 +42,12 @@ class Loop:
     torque: object            # the controller's torque output port (of the diagram)
     scenario: object
     closed_loop: object = None
-    monitored: bool = False   # with run's limits monitor (called after every step)
+    monitored: bool = False   # simulated as run does: checking the limits (LimitsCheck)
 
 
 def nash_loop(scenario, log=True, monitored=False):
     """The project's closed loop, as `run` builds it (log=False: without loggers;
-    monitored: simulated as `run` does, with the monitor that stops a run leaving its
-    limits)."""
+    monitored: simulated as `run` does, checking that the arm stays within its limits)."""
     loop = build_closed_loop(scenario, log=log)
     return Loop(loop.diagram, loop.plant, loop.arm, loop.x0,
                 loop.diagram.GetOutputPort("torque"), scenario, loop, monitored)
@@ -84,8 +84,11 @@ def cpp_loop(scenario, log=True):
     from C++ primitives, held by a ZeroOrderHold."""
     plan = scenario_plan(scenario)
     builder = DiagramBuilder()
-    world = add_welded_world(builder, scenario)
-    plant, n = world.plant, world.plant.num_velocities(world.arm)
+    plant = builder.AddNamedSystem("arm", MultibodyPlant(scenario.plant_config.time_step))
+    ApplyMultibodyPlantConfig(scenario.plant_config, plant)
+    arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM)
+    plant.Finalize()
+    n = plant.num_velocities(arm)
     model, _ = arm_plant(scenario.controller_model, scenario.seed)
     SharedPointerSystem.AddToBuilder(builder, model)     # the controllers keep a reference
     kp, kd = _matched_gains(scenario)
@@ -93,14 +96,14 @@ def cpp_loop(scenario, log=True):
                                                 output_derivative_order=0))
     split = builder.AddSystem(Demultiplexer([2 * n, n]))
     builder.Connect(source.get_output_port(), split.get_input_port())
-    state = plant.get_state_output_port(world.arm)
+    state = plant.get_state_output_port(arm)
     h = scenario.hardware.control_period
     if h:
         torque = _pd_computed_torque(builder, model, kp, kd, split.get_output_port(0),
                                      split.get_output_port(1), state)
         hold = builder.AddSystem(ZeroOrderHold(h, n))
         builder.Connect(torque, hold.get_input_port())
-        builder.Connect(hold.get_output_port(), plant.get_actuation_input_port(world.arm))
+        builder.Connect(hold.get_output_port(), plant.get_actuation_input_port(arm))
     else:
         idc = builder.AddSystem(InverseDynamicsController(
             model, kp=kp, ki=np.zeros(n), kd=kd, has_reference_acceleration=True))
@@ -108,22 +111,19 @@ def cpp_loop(scenario, log=True):
         builder.Connect(split.get_output_port(1), idc.get_input_port_desired_acceleration())
         builder.Connect(state, idc.get_input_port_estimated_state())
         torque = idc.get_output_port_control()
-        builder.Connect(torque, plant.get_actuation_input_port(world.arm))
+        builder.Connect(torque, plant.get_actuation_input_port(arm))
     if log:
         for port in (state, torque, source.get_output_port()):
             LogVectorOutput(port, builder, scenario.log_period)
     builder.ExportOutput(torque, "torque")
     diagram = builder.Build()
-    return Loop(diagram, plant, world.arm, initial_state(scenario, plan.trajectory),
+    return Loop(diagram, plant, arm, initial_state(scenario, plan.trajectory),
                 diagram.GetOutputPort("torque"), scenario)
 
 
 def _simulator(loop):
     if loop.closed_loop is not None:
-        sim = make_simulator(loop.closed_loop)
-        if loop.monitored:
-            sim.set_monitor(limits_monitor(loop.closed_loop, RunStatus()))
-        return sim
+        return make_simulator(loop.closed_loop)
     sim = Simulator(loop.diagram)
     ApplySimulatorConfig(loop.scenario.simulator_config, sim)
     ctx = loop.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
@@ -137,7 +137,11 @@ def time_run(loop):
     sim = _simulator(loop)
     sim.Initialize()
     start = time.perf_counter()
-    sim.AdvanceTo(loop.scenario.duration)
+    if loop.monitored:
+        advance_checked(sim, loop.scenario.duration, LimitsCheck(loop.closed_loop),
+                        loop.scenario.log_period)
+    else:
+        sim.AdvanceTo(loop.scenario.duration)
     wall = time.perf_counter() - start
     integrator = sim.get_integrator()
     evaluations = integrator.get_num_derivative_evaluations() if \
@@ -208,7 +212,7 @@ def first_step(config=None):
 
 def startup_time_s(config=None):
     """Process start to first step: a fresh Python that imports, builds and steps."""
-    code = ("import sys; from diagrams.performance import first_step; "
+    code = ("import sys; from baxter_nash.diagrams.studies.performance import first_step; "
             "print(first_step(sys.argv[1] or None))")
     start = time.time()
     out = subprocess.run([sys.executable, "-c", code, config or ""], capture_output=True,
@@ -216,10 +220,8 @@ def startup_time_s(config=None):
     return float(out.strip().splitlines()[-1]) - start
 
 
-def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True):
-    """Every figure of scripts/bench_simulation.py as one dictionary (see README,
-    "Performance"): interleaved timings, their ratios, the controller step, the build
-    and the start-up time."""
+def loop_timings(ideal, twin, repetitions=5):
+    """The loops timed interleaved: (their summary with evaluation counts, the loops)."""
     loops = {"ideal_nash_logged": nash_loop(ideal), "ideal_cpp_logged": cpp_loop(ideal),
              "ideal_nash_unlogged": nash_loop(ideal, log=False),
              "ideal_cpp_unlogged": cpp_loop(ideal, log=False),
@@ -232,20 +234,143 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True):
         timings[name]["derivative_evaluations"] = evals
         if evals:
             timings[name]["us_per_evaluation"] = 1e6 * timings[name]["min_s"] / evals
-    twin_rtf = twin.duration / timings["twin_nash_logged"]["min_s"]
-    twin_run_rtf = twin.duration / timings["twin_nash_run"]["min_s"]
-    ratios = {f"{kind}_{log}": timings[f"{kind}_cpp_{log}"]["min_s"]
-              / timings[f"{kind}_nash_{log}"]["min_s"]
-              for kind, log in (("ideal", "logged"), ("ideal", "unlogged"), ("twin", "logged"))}
-    return {
+    return timings, loops
+
+
+TARGETS = {   # issue 25: (figure, at least or at most, bound)
+    "run_over_simplest_cpp": ("at least", 0.9),
+    "nash_solve_over_lqr": ("at most", 5.0),
+    "nash_solve_max_ms_two_busy_processes": ("at most", 20.0),
+    "contact_main_job_real_time_factor": ("at least", 4.0),
+    "campaign_overhead_fraction_of_bare_run": ("at most", 0.10),
+    "campaign_parallel_efficiency_two_workers": ("at least", 0.9),
+}
+
+
+def verdicts(figures):
+    """Each target's measured figure, its bound and whether it holds."""
+    out = {}
+    for name, (kind, bound) in TARGETS.items():
+        value = figures.get(name)
+        holds = None if value is None else (value >= bound if kind == "at least"
+                                            else value <= bound)
+        out[name] = {"measured": value, "target": f"{kind} {bound:g}", "holds": holds}
+    return out
+
+
+def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, contact=True,
+              campaign_runs=16):
+    """Every figure of scripts/bench_simulation.py as one dictionary (see README,
+    "Performance"): interleaved loop timings and their ratios, the controller step, the
+    build and start-up times, the Nash solve against Drake's LQR (also under load), the
+    contact main job, a campaign's overhead and parallel efficiency, and the targets."""
+    timings, loops = loop_timings(ideal, twin, repetitions)
+    ratio = lambda a, b: timings[b]["min_s"] / timings[a]["min_s"]
+    ratios = {"ideal_run": ratio("ideal_nash_run", "ideal_cpp_logged"),
+              "ideal_logged": ratio("ideal_nash_logged", "ideal_cpp_logged"),
+              "ideal_unlogged": ratio("ideal_nash_unlogged", "ideal_cpp_unlogged"),
+              "twin_logged": ratio("twin_nash_logged", "twin_cpp_logged")}
+    result = {
         "timings": timings,
         "rtf_ratio_nash_over_cpp": ratios,
-        "twin_real_time_factor": twin_rtf,
-        "twin_real_time_factor_as_run": twin_run_rtf,
+        "twin_real_time_factor": twin.duration / timings["twin_nash_logged"]["min_s"],
+        "twin_real_time_factor_as_run": twin.duration / timings["twin_nash_run"]["min_s"],
         "controller_step_us": {"nash": controller_step_us(loops["ideal_nash_unlogged"],
                                                           step_samples),
                                "cpp": controller_step_us(loops["ideal_cpp_unlogged"],
                                                          step_samples)},
         "build_s": {"ideal": build_time_s(ideal), "twin": build_time_s(twin)},
         "startup_s": startup_time_s() if startup else None,
+        "nash_solve": nash_solve(),
+        "contact_main_job": contact_main_job() if contact else None,
+        "campaign": None,
     }
+    if campaign_runs:
+        from baxter_nash.diagrams.studies.campaign_bench import bench_campaign
+        result["campaign"] = bench_campaign(campaign_runs)
+    result["threads"] = _controller_info()
+    result["targets"] = verdicts(headline_figures(result))
+    return result
+
+
+def headline_figures(result):
+    """The figures the targets bound, from a benchmark's result."""
+    solve, contact, campaign = result["nash_solve"], result["contact_main_job"], \
+        result["campaign"]
+    return {
+        "run_over_simplest_cpp": result["rtf_ratio_nash_over_cpp"]["ideal_run"],
+        "nash_solve_over_lqr": solve["ratio"],
+        "nash_solve_max_ms_two_busy_processes":
+            solve["under_two_busy_processes"]["one_blas_thread"]["max_ms"],
+        "contact_main_job_real_time_factor": contact and contact["real_time_factor"],
+        "campaign_overhead_fraction_of_bare_run": campaign and
+            campaign["overhead_fraction_of_bare_run"],
+        "campaign_parallel_efficiency_two_workers": campaign and campaign["parallel_efficiency"],
+    }
+
+
+def _controller_info():
+    """The thread pools this process loaded (threadpoolctl), for the record."""
+    from threadpoolctl import threadpool_info
+    return [{k: p.get(k) for k in ("internal_api", "num_threads", "version")}
+            for p in threadpool_info()]
+
+
+def _busy_processes(count):
+    """`count` Python processes spinning on the cores (the load of the solve test)."""
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
+
+
+def solve_under_load(game, solves=50, busy=2):
+    """Wall times (ms) of `solves` Nash solves while `busy` processes keep the cores
+    busy: on one BLAS thread (as solve_nash_care runs) and, for the cause, with the
+    threads BLAS would take by itself."""
+    from baxter_nash.analysis import solve_nash_care
+    unlimited = solve_nash_care.__wrapped__
+    times = {"one_blas_thread": [], "blas_default_threads": []}
+    spinners = _busy_processes(busy)
+    try:
+        time.sleep(0.5)
+        for _ in range(solves):
+            for name, solve in (("one_blas_thread", solve_nash_care),
+                                ("blas_default_threads", unlimited)):
+                start = time.perf_counter()
+                solve(game)
+                times[name].append(1e3 * (time.perf_counter() - start))
+    finally:
+        for p in spinners:
+            p.kill()
+            p.wait()
+    return {name: dict(max_ms=max(t), median_ms=statistics.median(t), solves=solves)
+            for name, t in times.items()}
+
+
+def nash_solve(repeats=40):
+    """The paper game's Nash solve against Drake's LQR on the same 14 states (median
+    ms, interleaved) and under load (`solve_under_load`)."""
+    from baxter_nash.analysis import bench, games, solve_nash_care
+    game = games.paper_game(quiet=True)
+    nash_ms, lqr_ms = (1e3 * t for t in bench.interleaved_medians(
+        [lambda: solve_nash_care(game), bench.lqr_reference(game)], repeats))
+    return {"nash_median_ms": nash_ms, "lqr_median_ms": lqr_ms, "ratio": nash_ms / lqr_ms,
+            "iterations": solve_nash_care(game).iterations,
+            "under_two_busy_processes": solve_under_load(game)}
+
+
+def contact_main_job(config="scenarios/pick_and_place.yaml", repetitions=2):
+    """The main job simulated as `run` does (its wall time and real-time factor, the
+    best of `repetitions`) and the task's outcome."""
+    from baxter_nash.diagrams.run.simulate import simulate
+    from baxter_nash.diagrams.scenario import load_scenario
+    scenario = load_scenario(config)
+    results = [simulate(scenario) for _ in range(repetitions)]
+    best = min(results, key=lambda r: r.wall_time_s)
+    block = best.metrics["block"]
+    return {"config": config, "wall_s": best.wall_time_s,
+            "real_time_factor": scenario.duration / best.wall_time_s,
+            "walls_s": [r.wall_time_s for r in results],
+            "status": best.metrics["status"]["status"],
+            "outcome": {k: block[k] for k in ("grasped", "distance_to_marker_m",
+                                              "touched_obstacle", "max_finger_penetration_m",
+                                              "max_penetration_m")},
+            "final_error_max_rad": best.metrics["final_error_max_rad"]}

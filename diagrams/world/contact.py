@@ -2,7 +2,7 @@
 
 A discrete MultibodyPlant (SAP) holds the true arm with the gripper of
 models.generate, the table, obstacle and place marker welded, and the block free with
-its mass and friction. The fingers are driven by Drake's PidController towards a
+its mass and friction. The fingers are driven by a PD loop of Drake's primitives towards a
 scheduled opening, through a Saturation at the grasp force (a force-limited close),
 on the plan's timing: open until the arm reaches the block, closed through the lift
 and carry, open again at the place. After the lift the controller may know the block
@@ -18,9 +18,8 @@ from pydrake.geometry import CollisionFilterDeclaration
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant
-from pydrake.systems.controllers import PidController
 from pydrake.systems.framework import OutputPort
-from pydrake.systems.primitives import Adder, Saturation, TrajectorySource
+from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer, Saturation, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from baxter_nash import models
@@ -103,17 +102,22 @@ def finger_schedule(plan):
 
 
 def add_gripper_driver(builder, world, plan, force):
-    """Drake's PidController on the fingers, its force clipped at the grasp force."""
+    """A PD loop on the fingers from Drake's primitives, its force clipped at the grasp
+    force: f = kp (s_des - s) + kd (sdot_des - sdot). (Drake's PidController would add
+    an integrator state, and with it a continuous state that makes the whole discrete
+    loop integrate between its steps.)"""
     plant = world.plant
     n = plant.num_velocities(world.gripper)
     target = builder.AddNamedSystem("finger_targets", TrajectorySource(finger_schedule(plan)))
-    pid = builder.AddNamedSystem("finger_controller", PidController(
-        np.full(n, FINGER_KP), np.zeros(n), np.full(n, FINGER_KD)))
+    states = builder.AddNamedSystem("finger_states", Multiplexer([2 * n, 2 * n]))
+    gains = np.hstack([FINGER_KP * np.eye(n), FINGER_KD * np.eye(n)])
+    pd = builder.AddNamedSystem("finger_controller", MatrixGain(np.hstack([gains, -gains])))
     clip = builder.AddNamedSystem("finger_force_limit", Saturation(np.full(n, -force),
                                                                    np.full(n, force)))
-    builder.Connect(plant.get_state_output_port(world.gripper), pid.get_input_port_estimated_state())
-    builder.Connect(target.get_output_port(), pid.get_input_port_desired_state())
-    builder.Connect(pid.get_output_port_control(), clip.get_input_port())
+    builder.Connect(target.get_output_port(), states.get_input_port(0))
+    builder.Connect(plant.get_state_output_port(world.gripper), states.get_input_port(1))
+    builder.Connect(states.get_output_port(), pd.get_input_port())
+    builder.Connect(pd.get_output_port(), clip.get_input_port())
     builder.Connect(clip.get_output_port(), plant.get_actuation_input_port(world.gripper))
     return clip.get_output_port()
 

@@ -22,13 +22,14 @@ def default_plant_config():
                                 use_sampled_output_ports=False)
 
 
-def add_welded_world(builder, scenario, geometry=True):
+def add_welded_world(builder, scenario, geometry=False):
     """The true arm and the scene (block welded) in a plant made from plant_config.
 
     The block is welded and the arm's own cylinders overlap at the joints, so every
-    collision is filtered out: the geometry is there for the pictures only, and
-    geometry False leaves the SceneGraph out (a 7-joint discrete plant steps about 40 %
-    faster without its geometry queries; the robot process draws nothing).
+    collision would be filtered out: the geometry is there for the pictures only. The
+    simulation leaves the SceneGraph out (geometry False: the continuous loop runs about
+    1.4 times faster, a discrete plant steps 40 % faster without the geometry queries);
+    the replay draws a run afterwards on a plant with geometry (loop.replay).
     """
     if not geometry:
         plant = builder.AddNamedSystem("baxter", MultibodyPlant(scenario.plant_config.time_step))
@@ -63,7 +64,7 @@ class Welded:
         """The arguments of loop.task.plan_pick_and_place for this world."""
         return (float(trajectory_duration),)
 
-    def add_to(self, builder, scenario, geometry=True):
+    def add_to(self, builder, scenario, geometry=False):
         return add_welded_world(builder, scenario, geometry)
 
     def command_with_task(self, builder, command, state, model, plan):

@@ -1,0 +1,100 @@
+"""What the performance round changed keeps the numbers: the welded world simulated
+without geometry moves exactly as with it, the limits are checked at the log's
+resolution, small solves run on one BLAS thread, and a campaign's rows survive a torn
+line. (The timings themselves are measured by scripts/bench_simulation.py.)"""
+
+import dataclasses
+import json
+
+import numpy as np
+
+from baxter_nash import diagrams
+from baxter_nash.analysis import games, solve_nash_care
+from baxter_nash.analysis.threads import one_blas_thread, small_matrices
+from baxter_nash.diagrams.campaign.store import PARTS, ROWS, ResultStore
+from baxter_nash.diagrams.loop.closed_loop import build_closed_loop
+from baxter_nash.diagrams.run.simulate import LimitsCheck, check_times, run_loop
+from baxter_nash.diagrams.world import welded
+
+
+class _WithGeometry(welded.Welded):
+    """The welded world as it was simulated before: with its SceneGraph."""
+
+    def add_to(self, builder, scenario, geometry=False):
+        return welded.add_welded_world(builder, scenario, geometry=True)
+
+
+def test_the_welded_world_moves_the_same_without_its_geometry(measured):
+    scenario = diagrams.Scenario(duration=4.0, plant=diagrams.ArmDeviation(mass_scale=1.1))
+    bare = run_loop(build_closed_loop(scenario))
+    drawn = run_loop(build_closed_loop(dataclasses.replace(scenario, world=_WithGeometry())))
+    assert bare.loop.world_parts.scene_graph is None
+    assert drawn.loop.world_parts.scene_graph is not None
+    gap = float(np.max(np.abs(bare.q - drawn.q)))
+    measured("max |q without geometry - q with it| over 4 s (rad)", gap)
+    assert np.array_equal(bare.t, drawn.t) and gap == 0.0
+
+
+def test_check_times_fall_on_logging_instants():
+    ends = check_times(24.0, 0.01)
+    k = np.round(ends / 0.01).astype(int)
+    assert ends[-1] == 24.0 and np.all(np.diff(ends) > 0)
+    # the same doubles as Drake's periodic event times k * period: no extra step
+    assert np.array_equal(ends[:-1], k[:-1] * 0.01)
+    assert np.allclose(np.diff(ends), 0.25)
+    assert list(check_times(1.0, 0.5)) == [0.25, 0.5, 0.75, 1.0]     # a coarse log
+
+
+def test_the_first_logged_sample_out_of_bounds_is_the_departure():
+    loop = build_closed_loop(diagrams.Scenario(duration=0.5), log=False)
+    check = LimitsCheck(loop)
+    n = loop.n
+    t = np.arange(6) * 0.01
+    X = np.tile(loop.x0, (6, 1))
+    assert check.departure(t, X) is None
+    upper = loop.limits["upper"]
+    X[3, 2] = upper[2] + 2e-3                  # past the margin of 1e-3 rad
+    X[4, n + 5] = 20 * loop.limits["velocity"][5]
+    found = check.departure(t, X)
+    assert (found.status, found.time_s, found.joint) == ("left_joint_limits", 0.03, "E0")
+    X[3, 2] = upper[2] + 5e-4                  # within the margin: not yet left
+    found = check.departure(t, X)
+    assert (found.status, found.time_s, found.joint) == ("diverged", 0.04, "W1")
+    X[1, 0] = np.nan
+    assert check.departure(t, X).time_s == 0.01
+
+
+def _blas_threads():
+    from threadpoolctl import threadpool_info
+    return {p["filepath"]: p["num_threads"] for p in threadpool_info()
+            if p["user_api"] == "blas"}
+
+
+def test_small_matrix_solves_run_on_one_blas_thread_and_restore_the_callers():
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(2, user_api="blas"):
+        before = _blas_threads()
+        seen = small_matrices(_blas_threads)()
+        after = _blas_threads()
+    assert set(seen.values()) == {1}
+    assert after == before and set(before.values()) == {2}
+    with one_blas_thread():
+        assert set(_blas_threads().values()) == {1}
+    assert hasattr(solve_nash_care, "__wrapped__")        # the solve is so decorated
+    game = games.paper_game(quiet=True)
+    assert solve_nash_care(game).residual < 1e-12
+
+
+def test_a_torn_row_line_is_skipped_and_the_rest_kept(tmp_path):
+    store = ResultStore(tmp_path)
+    for k in range(3):
+        store.add({"index": k, "status": "ok", "wall_time_s": 0.1 * k, "x": float("nan")})
+    with open(tmp_path / PARTS / ROWS, "a") as f:
+        f.write(json.dumps({"index": 3, "status": "ok"})[:9])     # a kill mid-line
+    again = ResultStore(tmp_path)
+    assert sorted(again.done()) == [0, 1, 2]
+    rows = again.close()
+    assert [r["index"] for r in rows] == [0, 1, 2] and np.isnan(rows[2]["x"])
+    assert not (tmp_path / PARTS).exists()
+    assert sorted(ResultStore(tmp_path, create=False).done()) == [0, 1, 2]
+

@@ -1,10 +1,12 @@
 """One BLAS thread for small matrices (threadpoolctl).
 
 The game's matrices are small (14 by 14 states, a 210-unknown Newton system): a second
-BLAS thread cannot speed them up, and where the other core is busy it waits for it
-(one 210-by-210 LU took 97 ms with two threads on two loaded cores against 0.7 ms on
-one). `small_matrices` runs a function with BLAS (and OpenMP) limited to one thread
-and restores the caller's setting after it; campaign workers run whole runs so.
+BLAS thread cannot speed them up, and where the other core is busy it waits for it.
+With two other processes keeping both cores busy, the paper game's solve took 89 ms
+(median of 40) with the threads BLAS takes by itself and 15 ms on one thread
+(scripts/bench_simulation.py, "nash_solve"). `small_matrices` runs a function with
+BLAS (and OpenMP) limited to one thread and restores the caller's setting after it;
+campaign workers run whole runs so.
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.layout_engine import PlaceHolderLayoutEngine  # noqa: E402
 import numpy as np  # noqa: E402
 
 from baxter_nash import models
@@ -30,6 +31,13 @@ def _joint_panels(title, ylabel, n=len(NAMES)):
     rows = -(-(n + 1) // 2)
     fig, axes = plt.subplots(rows, 2, figsize=(11, 2.5 * rows), sharex=True)
     fig.suptitle(title)
+    # Fixed margins for this fixed grid: a tight layout measures every tick label again
+    # (half a second a figure, most of a short run's wall time).
+    height = 2.5 * rows
+    fig.subplots_adjust(left=0.08, right=0.985, top=1 - 0.85 / height, bottom=0.5 / height,
+                        hspace=0.55, wspace=0.2)
+    fig.set_layout_engine(PlaceHolderLayoutEngine(adjust_compatible=True,
+                                                  colorbar_gridspec=True))
     axes = axes.ravel()
     for ax in axes[n:]:
         ax.axis("off")
@@ -167,6 +175,7 @@ def coincident(w, rel_tol=1e-6):
 
 
 def _save(fig, path):
+    """Write the figure (laid out tightly unless its layout was set) and close it."""
     if fig.get_layout_engine() is None:
         fig.tight_layout()
     fig.savefig(path, dpi=90)

@@ -17,7 +17,7 @@ import numpy as np
 MODELS_DIR = Path(__file__).resolve().parent
 PACKAGE_NAME = "baxter_nash_models"
 PACKAGE_XML = MODELS_DIR / "package.xml"
-SCENE_URL = f"package://{PACKAGE_NAME}/pick_and_place_scene.sdf"
+SCENE_URL = f"package://{PACKAGE_NAME}/pick_and_place_scene.urdf"
 
 
 class ModelFileError(RuntimeError):
@@ -217,7 +217,7 @@ def arm_limits(plant, instance, arm=ARM):
 
 
 GRIPPER_URL = f"package://{PACKAGE_NAME}/baxter_electric_gripper.urdf"
-CONTACT_SCENE_URL = f"package://{PACKAGE_NAME}/pick_and_place_contact.sdf"
+CONTACT_SCENE_URL = f"package://{PACKAGE_NAME}/pick_and_place_contact.urdf"
 
 
 @dataclass(frozen=True)
@@ -284,5 +284,11 @@ def add_gripper_mass(plant, arm_instance, half_opening, arm=ARM):
 
 
 def add_contact_scene(plant, url=CONTACT_SCENE_URL):
-    """Add the contact world's table, marker and obstacle (welded) and the free block."""
-    return add_pick_and_place_scene(plant, url)
+    """Add the contact world's table, marker and obstacle (welded) and the free block,
+    resting at its pick pose by default."""
+    from pydrake.math import RigidTransform
+    from baxter_nash.models import generate
+    instance = add_pick_and_place_scene(plant, url)
+    plant.SetDefaultFloatingBaseBodyPose(plant.GetBodyByName("block", instance),
+                                         RigidTransform(generate.block_pick_pose()))
+    return instance

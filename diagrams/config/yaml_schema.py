@@ -212,11 +212,18 @@ def _tag_choices(schema, value, node):
                              value_node)
 
 
+# libyaml's parser and emitter where PyYAML has them: the same text, 15 times faster
+# (a scenario's dump took 26 ms, 16 of them in pure-Python YAML; every run dumps its own).
+# A user's file is still composed by the pure-Python parser, for its error messages.
+_FAST_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_FAST_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
 def dump_typed(config):
     """The config as YAML (Drake's yaml_dump_typed), every choice tagged."""
     from pydrake.common.yaml import yaml_dump_typed
-    root = yaml.compose(yaml_dump_typed(config), Loader=yaml.SafeLoader)
+    root = yaml.compose(yaml_dump_typed(config), Loader=_FAST_LOADER)
     if root is None:
         return "{}\n"
     _tag_choices(type(config), config, root)
-    return yaml.serialize(root, Dumper=yaml.SafeDumper)
+    return yaml.serialize(root, Dumper=_FAST_DUMPER)

@@ -1,6 +1,7 @@
 #!/usr/bin/env python
 """Every performance figure and target of the project as one JSON (diagrams.studies.performance):
-the loops against the simplest all-C++ Drake loop of the same law (interleaved, one process),
+the loops against the simplest all-C++ Drake loop of the same law (interleaved, one process;
+`run` on the default scenario, and beside it the paper's preset),
 the Nash solve against Drake's LQR (also with both cores busy), the contact main job, a
 campaign's overhead and parallel efficiency; the reference loops' code is in that module.
 
@@ -33,9 +34,9 @@ def main():
     if args.campaign_runs == 1 or args.campaign_runs < 0:
         ap.error(f"--campaign-runs: {args.campaign_runs} is invalid; give 0 or at least 2")
     warnings.simplefilter("ignore", IndefiniteWeightWarning)
-    ideal = Scenario(controller=Nash(preset="paper"))
-    result = benchmark(ideal, load_scenario(args.twin), args.repetitions,
-                       contact=not args.no_contact, campaign_runs=args.campaign_runs)
+    result = benchmark(Scenario(), load_scenario(args.twin), args.repetitions,
+                       contact=not args.no_contact, campaign_runs=args.campaign_runs,
+                       beside=Scenario(controller=Nash(preset="paper")))
     write_json(result, args.out)
 
 

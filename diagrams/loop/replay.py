@@ -133,6 +133,12 @@ def drawing_of(scenario, meshcat, t, q_des):
     return builder.Build(), world.plant, world.arm
 
 
+def replay_frames(t_logged):
+    """(time, index of the logged sample nearest to it) of each replay frame."""
+    for t in np.arange(0.0, t_logged[-1] + 1e-9, 1.0 / REPLAY_FPS):
+        yield float(t), int(np.argmin(np.abs(t_logged - t)))
+
+
 def draw_logged(meshcat, scenario, result):
     """Record the logged run: the arm at the logged q, the ghost at q_des, each replay
     frame at its own time (the logged sample nearest to it)."""
@@ -140,9 +146,8 @@ def draw_logged(meshcat, scenario, result):
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     meshcat.StartRecording(frames_per_second=REPLAY_FPS, set_visualizations_while_recording=False)
-    for t in np.arange(0.0, result.t[-1] + 1e-9, 1.0 / REPLAY_FPS):
-        k = int(np.argmin(np.abs(result.t - t)))
-        context.SetTime(float(t))
+    for t, k in replay_frames(result.t):
+        context.SetTime(t)
         plant.SetPositions(plant_context, arm, result.q[k])
         diagram.ForcedPublish(context)
 
@@ -175,7 +180,6 @@ def _script_block(meshcat, loop, result, plan):
     from baxter_nash.diagrams.loop.task import block_pose
     plant = loop.plant
     ctx = plant.CreateDefaultContext()
-    for t in np.arange(0.0, result.t[-1] + 1e-9, 1.0 / REPLAY_FPS):
-        k = int(np.argmin(np.abs(result.t - t)))
+    for t, k in replay_frames(result.t):
         X = block_pose(plan, plant, ctx, t, result.q[k])
-        meshcat.SetTransform(BLOCK_PATH, X, time_in_recording=float(t))
+        meshcat.SetTransform(BLOCK_PATH, X, time_in_recording=t)

@@ -169,10 +169,7 @@ class LimitsCheck:
         q, v = X[:, :n], X[:, n:]
         fast = ~np.isfinite(v) | (np.abs(v) > self.speed) | ~np.isfinite(q)
         out = fast | (q < self.lower) | (q > self.upper)
-        rows = np.flatnonzero(out.any(axis=1))
-        if not len(rows):
-            return None
-        r = int(rows[0])
+        r = int(np.flatnonzero(out.any(axis=1))[0])     # one exists: the bound test failed
         names = models.ARM.short_names
         if fast[r].any():
             k = int(np.argmax(fast[r]))
@@ -215,12 +212,6 @@ class LimitsCheck:
         except RuntimeError:                                # e.g. a torque already NaN
             pass
         return True
-
-    def failed(self, context):
-        """After Drake's simulator failed: True when a logged state (one the simulator
-        had accepted; a failed step may leave a trial state in the context) shows the
-        run had left its limits or diverged (then the failure is that)."""
-        return self.logged(context)
 
 
 def check_times(duration, log_period):
@@ -296,7 +287,9 @@ def run_loop(loop: ClosedLoop, progress=None):
         advance_checked(sim, loop.scenario.duration, check, loop.scenario.log_period,
                         progress)
     except RuntimeError as exc:
-        if not check.failed(sim.get_context()):     # not a run that had left its limits
+        # Only the logged states were accepted by the simulator (a failed step may leave
+        # a trial state in the context): a run they show outside failed by leaving them.
+        if not check.logged(sim.get_context()):
             raise SimulationError(_failure(loop.scenario, sim, exc)) from None
     wall = time.perf_counter() - wall0
     status = check.status

@@ -220,14 +220,17 @@ def startup_time_s(config=None):
     return float(out.strip().splitlines()[-1]) - start
 
 
-def loop_timings(ideal, twin, repetitions=5):
-    """The loops timed interleaved: (their summary with evaluation counts, the loops)."""
+def loop_timings(ideal, twin, repetitions=5, beside=None):
+    """The loops timed interleaved: (their summary with evaluation counts, the loops);
+    `beside`, a second ideal scenario whose run and C++ loop are timed too."""
+    extra = {} if beside is None else {"beside_nash_run": nash_loop(beside, monitored=True),
+                                       "beside_cpp_logged": cpp_loop(beside)}
     loops = {"ideal_nash_logged": nash_loop(ideal), "ideal_cpp_logged": cpp_loop(ideal),
              "ideal_nash_unlogged": nash_loop(ideal, log=False),
              "ideal_cpp_unlogged": cpp_loop(ideal, log=False),
              "twin_nash_logged": nash_loop(twin), "twin_cpp_logged": cpp_loop(twin),
              "ideal_nash_run": nash_loop(ideal, monitored=True),
-             "twin_nash_run": nash_loop(twin, monitored=True)}
+             "twin_nash_run": nash_loop(twin, monitored=True), **extra}
     walls, evaluations = interleaved(loops, repetitions)
     timings = summary(walls, ideal.duration)
     for name, evals in evaluations.items():
@@ -259,17 +262,21 @@ def verdicts(figures):
 
 
 def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, contact=True,
-              campaign_runs=16):
+              campaign_runs=16, beside=None):
     """Every figure of scripts/bench_simulation.py as one dictionary (see README,
     "Performance"): interleaved loop timings and their ratios, the controller step, the
     build and start-up times, the Nash solve against Drake's LQR (also under load), the
-    contact main job, a campaign's overhead and parallel efficiency, and the targets."""
-    timings, loops = loop_timings(ideal, twin, repetitions)
+    contact main job, a campaign's overhead and parallel efficiency, and the targets.
+    beside: a second ideal scenario, its run against its C++ loop (the run's ratio
+    beside the point of the target)."""
+    timings, loops = loop_timings(ideal, twin, repetitions, beside)
     ratio = lambda a, b: timings[b]["min_s"] / timings[a]["min_s"]
     ratios = {"ideal_run": ratio("ideal_nash_run", "ideal_cpp_logged"),
               "ideal_logged": ratio("ideal_nash_logged", "ideal_cpp_logged"),
               "ideal_unlogged": ratio("ideal_nash_unlogged", "ideal_cpp_unlogged"),
               "twin_logged": ratio("twin_nash_logged", "twin_cpp_logged")}
+    if beside is not None:
+        ratios["beside_run"] = ratio("beside_nash_run", "beside_cpp_logged")
     result = {
         "timings": timings,
         "rtf_ratio_nash_over_cpp": ratios,
@@ -288,7 +295,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
     if campaign_runs:
         from baxter_nash.diagrams.studies.campaign_bench import bench_campaign
         result["campaign"] = bench_campaign(campaign_runs)
-    result["threads"] = _controller_info()
+    result["threads"] = _thread_pools()
     result["targets"] = verdicts(headline_figures(result))
     return result
 
@@ -309,7 +316,7 @@ def headline_figures(result):
     }
 
 
-def _controller_info():
+def _thread_pools():
     """The thread pools this process loaded (threadpoolctl), for the record."""
     from threadpoolctl import threadpool_info
     return [{k: p.get(k) for k in ("internal_api", "num_threads", "version")}

@@ -64,13 +64,14 @@ def integral_game(game: LQGame, integral_weights, alpha, r_scale=1.0):
     """`game` on the error system augmented with z = integral of e1 (state [z; e1; e2]).
 
     integral_weights: per player, the weight w_i (scalar or per-joint vector) of z in
-    player i's cost, Q_i^z = blkdiag(diag(w_i), Q_i); r_scale multiplies every R_ij.
+    player i's cost, Q_i^z = blkdiag(diag(w_i), Q_i); r_scale (scalar or per joint s) makes every R_ij diag(s)^1/2 R_ij diag(s)^1/2.
     """
     n = game.n // 2
     A, B = integral_error_system(alpha, n)
     Qs = [sla.block_diag(np.diag(np.broadcast_to(np.asarray(w, dtype=float), (n,))), Q)
           for w, Q in zip(integral_weights, game.Q)]
-    R = [[r_scale * r for r in row] for row in game.R]
+    scale = np.diag(np.sqrt(np.broadcast_to(np.asarray(r_scale, dtype=float), (n,))))
+    R = [[scale @ r @ scale for r in row] for row in game.R]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IndefiniteWeightWarning)
         return LQGame(A, [B] * game.N, Qs, R, allow_indefinite=game.allow_indefinite)

@@ -77,6 +77,7 @@ def team_gains(game: LQGame, Q=None, R=None):
         w, V = np.linalg.eigh(sum(game.Q))
         floor = 1e-3 * max(1.0, float(np.max(np.abs(w))))
         Q = (V * np.maximum(w, floor)) @ V.T
+        Q = 0.5 * (Q + Q.T)             # exactly symmetric, as Drake's CARE checks (1e-10)
     if R is None:
         R = sla.block_diag(*[game.R[i][i] for i in range(game.N)])
     Kt, _ = LinearQuadraticRegulator(game.A, np.hstack(game.B), Q, R)

@@ -34,6 +34,7 @@ def solve_team(game: LQGame):
         raise ValueError(f"team state weight sum_i Q_i is indefinite (smallest eigenvalue "
                          f"{w[0]:.4g}); the cooperative problem has no LQR solution")
     Q = (V * np.maximum(w, 0.0)) @ V.T
+    Q = 0.5 * (Q + Q.T)                 # exactly symmetric, as Drake's CARE checks (1e-10)
     K_all, S = LinearQuadraticRegulator(game.A, np.hstack(game.B), Q, R)
     cols = np.cumsum([0] + [B.shape[1] for B in game.B])
     K = [K_all[cols[i]:cols[i + 1], :] for i in range(game.N)]

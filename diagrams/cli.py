@@ -368,6 +368,28 @@ def cmd_compare(args):
     return EXIT_OK
 
 
+def cmd_design(args):
+    from baxter_nash.diagrams.studies import design as ds
+    from baxter_nash.diagrams.run.output_dir import StagedOutput
+
+    cfg = ds.load_design(args.config)
+    out = _default_out(args.out, _config_name(args.config))
+    with StagedOutput(out, args.overwrite) as staged:
+        print(f"baxter-nash design: NashIntegral for the box of {args.config}", flush=True)
+        design, controller, report = ds.run_design(
+            cfg, say=lambda text: print(f"  {text}", flush=True), simulate=not args.linear_only)
+        ds.write_outputs(report, controller, staged.stage)
+        staged.commit()
+    print(ds.markdown(report))
+    print(f"wrote {staged.target}: design.json, design.md, controller.yaml")
+    _print_kept(staged.target, staged.kept)
+    held = design.meets and all(report.get("verdicts", {}).values())
+    if not held:
+        print("baxter-nash design: the design misses a goal (see above)", file=sys.stderr)
+        return EXIT_NOT_FINE
+    return EXIT_OK
+
+
 def cmd_excite(args):
     import json
     from baxter_nash.diagrams.identification import excite
@@ -594,6 +616,18 @@ def _add_solve(sub):
     p.set_defaults(func=cmd_solve)
 
 
+def _add_design(sub):
+    p = sub.add_parser("design", help="choose NashIntegral's weights for an uncertainty box "
+                                      "and check them by simulation")
+    p.add_argument("--config", default="scenarios/design.yaml",
+                   help="design YAML: the box (design:) and the scenario to check on (base:); "
+                        "default scenarios/design.yaml")
+    _output_options(p, None, "directory (default outputs/<config name>)")
+    p.add_argument("--linear-only", action="store_true",
+                   help="the linear design alone, without its Drake simulations")
+    p.set_defaults(func=cmd_design)
+
+
 def _add_compare(sub):
     p = sub.add_parser("compare", help="run every listed controller on the same scenario "
                                        "(ideal arm, and the twin when the base has hardware effects)")
@@ -632,7 +666,7 @@ def build_parser():
                     "(DSCC2020-23518) in Drake.")
     ap.add_argument("--version", action="version", version=f"baxter-nash {_version()}")
     sub = ap.add_subparsers(dest="command", required=True)
-    for add in (_add_run, _add_stability, _add_solve, _add_compare, _add_campaign,
+    for add in (_add_run, _add_stability, _add_solve, _add_compare, _add_design, _add_campaign,
                 _add_realtime):
         add(sub)
     p = sub.add_parser("info", help="summary of the arm model")

@@ -10,16 +10,9 @@ controllers:
     game: {preset: paper}
   - !PDGravity {gains: rethink}
   - !PDGravity {gains: matched}
-  - !NashIntegral
-    game: {preset: paper}       # the derived design: analysis.integral_design
-    cancel_damping: false       # W2 damps itself within 0.86 ms, faster than the SEA lag
-  - !NashIntegral               # stiffer, for the twin's friction: 100 times the integral
-    game: {preset: paper}       # weight, a tenth of the input weights (README)
-    cancel_damping: false
-    r_scale: 0.001
-    integral_weights: [300000.0, 150000.0]
+  - !NashIntegral {}            # the design for the default box (scenarios/design.yaml)
 labels: [Nash (paper), InverseDynamicsPD (matched), TeamLQR, PDGravity (Rethink),
-         PDGravity (matched), NashIntegral, NashIntegral (stiff)]
+         PDGravity (matched), NashIntegral]
 base:
   hardware:
     control_rate_hz: 1000.0

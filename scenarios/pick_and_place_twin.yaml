@@ -1,13 +1,9 @@
 # The pick-and-place with contact on the experimental twin (README, "The main job"):
-# the stiff NashIntegral of the comparison, the only controller here that tracks within
-# Baxter's 0.5 deg on the twin; the paper's Nash law on this scenario closes the fingers
-# beside the block.
+# the default NashIntegral, designed for the default uncertainty box (scenarios/design.yaml),
+# which tracks within Baxter's 0.5 deg on the twin; the paper's Nash law on this scenario
+# closes the fingers beside the block.
 # Run: baxter-nash run --config scenarios/pick_and_place_twin.yaml --out outputs/pick_and_place_twin
-controller: !NashIntegral
-  game: {preset: paper}
-  cancel_damping: false       # W2 damps itself within 0.86 ms, faster than the SEA lag
-  r_scale: 0.001              # a tenth of the derived design's input weights
-  integral_weights: [300000.0, 150000.0]   # 100 times the derived integral weight
+controller: !NashIntegral {}   # the default box's design (baxter-nash design)
 world: !Contact
   grasp:
     finger_force_n: 15.0

@@ -1,13 +1,15 @@
 # The controller against a robot in wall-clock time, over Drake's LCM (README, "Against a
 # robot"): the twin of scenarios/baxter_twin.yaml as the robot, at 500 Hz (the rate this
 # 2-core machine holds; Baxter's SDK: 100 Hz by default, up to 800 Hz reliably), and the
-# NashIntegral of scenarios/compare.yaml as the controller (its stiff variant's start
+# gentle NashIntegral of the single-point design as the controller (a stiffer one's start
 # passes E0's speed limit with the two processes' latency: README).
 #   baxter-nash robot --config scenarios/realtime.yaml      (first, in one terminal)
 #   baxter-nash drive --config scenarios/realtime.yaml      (then, in another)
-controller: !NashIntegral
+controller: !NashIntegral      # the single-point design of the first NashIntegral (README)
   game: {preset: paper}
   cancel_damping: false
+  r_scale: [0.01]
+  integral_weight: [3000.0]
 hardware:
   control_rate_hz: 500.0
   command_latency_s: 0.004

@@ -8,14 +8,14 @@ base:
   duration: 24.0
 controllers:
   - !Nash {preset: paper}
-  - !NashIntegral {game: {preset: paper}}
+  - !NashIntegral {}              # the design for this box (scenarios/design.yaml)
 labels: [Nash (paper), NashIntegral]
 samples: 150
 seed: 2020                # the draws of sample s come from (2020, s), for both controllers
 reseed: true              # and each sample its own initial error
 vary:
   - field: plant.mass_scale          # every link's mass and inertia times this
-    distribution: !Uniform {low: 0.8, high: 1.2}
+    distribution: !Uniform {low: 0.8, high: 1.25}
   - field: plant.payload_kg          # an unknown payload at the gripper
     distribution: !Uniform {low: 0.0, high: 2.0}
 map: [plant.mass_scale, plant.payload_kg]

@@ -55,7 +55,7 @@ def ErrorIntegrator_(T):
                 derivatives.get_mutable_vector().SetFromVector(self._rate(context))
 
         def Update(self, context, discrete_state):
-            z = context.get_discrete_state(0).get_value()
+            z = context.get_discrete_state(0).CopyToVector()
             discrete_state.get_mutable_vector(0).SetFromVector(z + self.period * self._rate(context))
 
     return Impl

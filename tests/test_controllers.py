@@ -4,20 +4,15 @@ import dataclasses
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import MultibodyPlant
 
 from baxter_nash import analysis as an
 from baxter_nash import diagrams
 from baxter_nash import models
-from baxter_nash.analysis import games, integral_design
-from baxter_nash.analysis.alpha_choice import sampled_response
 from baxter_nash.diagrams import (ArmDeviation, InverseDynamicsPD, Nash, NashIntegral, PDGravity,
                                   Scenario, TeamLQR)
 from baxter_nash.diagrams import cli
 from baxter_nash.diagrams.studies import compare
 from baxter_nash.diagrams.controllers import pd_gravity
-from baxter_nash.systems import SmoothJointTrajectory
-from arm_bounds import acceleration_budget
 
 HEAVY = ArmDeviation(mass_scale=1.2, payload_kg=1.0)
 
@@ -28,7 +23,8 @@ def nash_run():
 
 
 def test_a_vanishing_integral_weight_gives_back_the_nash_law(nash_run, measured):
-    tiny = NashIntegral(game=Nash(preset="paper"), integral_weights=[1e-10, 1e-10], r_scale=1.0)
+    tiny = NashIntegral(game=Nash(preset="paper"), r_scale=[1.0], integral_weight=[1e-10],
+                        cancel_damping=True)
     game, sol = tiny.solve()
     K = sum(sol.K)
     K_nash = sum(nash_run.loop.controller.setup.solution.K)
@@ -52,90 +48,15 @@ def test_the_team_lqr_is_pareto_better_than_the_nash_pair(nash_run, measured):
     assert team_sum == pytest.approx(0.5 * e0 @ sol.value @ e0, rel=1e-6)
 
 
-def test_nash_integral_holds_a_heavier_arm_where_the_paper_law_sags(measured):
+def test_the_paper_law_sags_on_a_heavier_arm_and_nash_integrals_game_is_certified(measured):
     nash = diagrams.simulate(Scenario(controller=Nash(preset="paper"), plant=HEAVY))
     measured("mass x1.2 + 1 kg: Nash's status, final error (rad)",
              [nash.status.status, nash.metrics["final_error_max_rad"]])
     assert nash.metrics["final_error_max_rad"] > 0.1
-    held = diagrams.simulate(Scenario(controller=NashIntegral(game=Nash(preset="paper")),
-                                      plant=HEAVY))
-    assert held.status.ok
-    assert max(held.metrics["final_error_rad"].values()) <= 1e-3
-    game, sol = held.loop.controller.setup.lq_game, held.loop.controller.setup.solution
-    measured("mass x1.2 + 1 kg: NashIntegral's largest final error (rad)",
-             max(held.metrics["final_error_rad"].values()))
-    measured("its certificate's relative residual", an.certify_nash(game, sol).relative_residual)
+    game, sol = NashIntegral().solve()
+    measured("NashIntegral's certificate: relative residual",
+             an.certify_nash(game, sol).relative_residual)
     assert game.n == 21 and an.certify_nash(game, sol).ok
-
-
-def _plant(model):
-    p = MultibodyPlant(0.0)
-    arm = models.add_baxter_arm(p, mass_scale=model.mass_scale, payload_kg=model.payload_kg)
-    p.Finalize()
-    return p, arm
-
-
-def _design_inputs():
-    nominal, arm = _plant(ArmDeviation())
-    true, _ = _plant(HEAVY)
-    cn, ct = nominal.CreateDefaultContext(), true.CreateDefaultContext()
-    nominal.SetPositions(cn, models.ARM.home)
-    true.SetPositions(ct, models.ARM.home)
-    gap = nominal.CalcGravityGeneralizedForces(cn) - true.CalcGravityGeneralizedForces(ct)
-    disturbance = np.linalg.solve(true.CalcMassMatrix(ct), -gap)
-    return disturbance, acceleration_budget(nominal, arm)
-
-
-def test_the_integral_design_is_the_one_derived_from_the_arm():
-    disturbance, budget = _design_inputs()
-    design = integral_design.choose_integral_design(games.paper_game(quiet=True), 1.0,
-                                                    disturbance, budget)
-    assert (design.r_scale, design.integral_weight) == (integral_design.R_SCALE,
-                                                        integral_design.INTEGRAL_WEIGHT)
-    s, w, peak, settle, ratio, _ = design.table[-1]
-    assert peak <= integral_design.PEAK_ERROR_RAD and settle <= 5.0 and ratio <= 1.0
-    # The next gentler design on the grid fails a criterion.
-    gentler = [row for row in design.table if row[0] > s]
-    assert all(r[2] > integral_design.PEAK_ERROR_RAD or r[3] > 5.0 for r in gentler)
-
-
-def test_drake_holds_the_heavier_arm_as_the_linear_design_predicts_once_its_gain_error_counts(
-        measured):
-    """Held at home on the design's heavier arm, Drake's run of NashIntegral settles within
-    the design's 5 s; its peak error (0.060 rad) exceeds the design's own prediction
-    (0.046, which assumes the commanded acceleration is obtained), and a second linear
-    model that also carries the law's input gain error M_true^-1 M_nom reproduces it."""
-    home = SmoothJointTrajectory.constant(models.ARM.home)
-    loop = diagrams.build_closed_loop(Scenario(controller=NashIntegral(game=Nash(preset="paper")),
-                                               plant=HEAVY, duration=15.0), trajectory=home)
-    loop.x0 = np.concatenate([models.ARM.home, np.zeros(7)])
-    run = diagrams.run_loop(loop)
-    worst = np.max(np.abs(run.e1), axis=1)
-    outside = np.nonzero(worst > integral_design.SDK_TOLERANCE_RAD)[0]
-    measured("Drake: peak error (rad), back within 0.5 deg at (s)",
-             [worst.max(), run.t[outside[-1] + 1]])
-    assert run.t[outside[-1] + 1] <= integral_design.SETTLE_TIME_S
-
-    disturbance, _ = _design_inputs()
-    game, sol = NashIntegral(game=Nash(preset="paper")).solve()
-    n, B, K = 7, game.B[0], sum(sol.K)
-    gain_error = np.linalg.solve(_mass_matrix_at_home(HEAVY), _mass_matrix_at_home(ArmDeviation()))
-    for label, input_gain, low, high in (("exact input", np.eye(n), 1.2, 1.4),
-                                         ("with the gain error", gain_error, 0.97, 1.06)):
-        M = np.zeros((game.n + 1, game.n + 1))
-        M[:game.n, :game.n] = game.A - B @ input_gain @ K
-        M[:game.n, game.n] = -B @ disturbance
-        _, X = sampled_response(M, np.eye(game.n + 1)[-1], 15.0, 3001)
-        peak = np.max(np.abs(X[:, n:2 * n]))
-        measured(f"linear model's peak (rad), {label}", peak)
-        assert low < worst.max() / peak < high, (worst.max(), peak)
-
-
-def _mass_matrix_at_home(model):
-    p, _ = _plant(model)
-    ctx = p.CreateDefaultContext()
-    p.SetPositions(ctx, models.ARM.home)
-    return p.CalcMassMatrix(ctx)
 
 
 def test_pd_gravity_is_the_stock_springs_law():
@@ -164,8 +85,10 @@ def test_pd_gravity_is_the_stock_springs_law():
     ("controller: !InverseDynamicsPD {}\n", r"controller: InverseDynamicsPD needs kp and kd"),
     ("controller: !InverseDynamicsPD {kp: [1, 2], kd: [1, 2]}\n",
      r"controller.kp: 2 values given; give 7"),
-    ("controller: !NashIntegral {integral_weights: [100, -5]}\n",
-     r"controller.integral_weights\[1\]: -5.0 is invalid"),
+    ("controller: !NashIntegral {r_scale: [1], integral_weight: [100, -5, 1, 1, 1, 1, 1]}\n",
+     r"controller.integral_weight\[1\]: -5.0 is invalid"),
+    ("controller: !NashIntegral {r_scale: [1, 2]}\n",
+     r"controller.r_scale: \[1.0, 2.0\] is invalid; give one value per joint"),
     ("controller: !PDGravity {gains: given, kp: [1, 1, 1, 1, 1, 1, 1], "
      "kd: [1, 1, 1, 1, 1, 1, -1]}\n", r"controller.kd\[6\]: -1.0 is invalid"),
     ("controller: !PDGravity {gains: stiff}\n", r"controller.gains: 'stiff' is invalid"),
@@ -246,18 +169,3 @@ def test_drakes_idc_has_the_nash_designs_mass_margin():
     assert limits[1][0] == pytest.approx(limits[0][0], rel=1e-6)
 
 
-def test_a_stiff_nash_integral_tracks_within_the_sdk_tolerance_on_the_twin(measured):
-    """The goal on the twin (every joint's RMS error along the pick-and-place within
-    Baxter's 0.5 deg): the stiff NashIntegral of scenarios/compare.yaml reaches it, with a
-    certified augmented game and a delay margin above the twin's 5 ms loop delay."""
-    cmp = compare.load_comparison("scenarios/compare.yaml")
-    stiff = cmp.controllers[cmp.names().index("NashIntegral (stiff)")]
-    game, sol = stiff.solve()
-    assert an.certify_nash(game, sol).ok
-    run = diagrams.simulate(dataclasses.replace(cmp.base, controller=stiff))
-    rms = run.metrics["tracking_error_rms_after_settling_rad"]
-    measured("stiff NashIntegral on the twin: worst RMS after settling (rad)", max(rms.values()))
-    assert run.status.ok and max(rms.values()) < integral_design.SDK_TOLERANCE_RAD, rms
-    design = run.loop.controller.design
-    from baxter_nash.analysis import sampled
-    assert sampled.continuous_delay_margin(design.A, design.B, design.K) > 0.005

@@ -55,8 +55,8 @@ def test_the_latency_search_finds_a_known_delay_and_lag():
 
 
 TWIN = """
-controller: !NashIntegral {game: {preset: paper}, cancel_damping: false, r_scale: 0.001,
-                           integral_weights: [300000.0, 150000.0]}
+controller: !NashIntegral {game: {preset: paper}, cancel_damping: false, r_scale: [0.001],
+                           integral_weight: [300000.0]}
 hardware:
   control_rate_hz: 1000.0
   command_latency_s: 0.004

@@ -2,14 +2,13 @@
 the integral of e1, so that a constant model error leaves no steady error."""
 
 import dataclasses
-import typing
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 from baxter_nash import analysis as an
-from baxter_nash.analysis import games, integral_design
+from baxter_nash.analysis import box_design, games
 from baxter_nash.systems import ErrorIntegrator
 
 from baxter_nash.diagrams.controllers.gravity import add_plus_gravity
@@ -29,40 +28,50 @@ class NashIntegral(GameController):
     """u_i = -K_i [z; e1; e2] with z = int e1 (anti-windup at the effort limits).
 
     game: the Nash settings (weights, players, alpha) extended with the integral;
-    integral_weights: each player's weight on z (empty: the derived design's
-    (w, w/2), analysis.integral_design); r_scale: every R_ij times this (None: the
-    derived design's). The augmented game is solved and certified by the project's own
-    coupled-Riccati solver. cancel_damping: the law cancels the model's joint damping
-    (as eq. (8) does); false leaves it to act, for an arm whose torque loop is slower
-    than a joint damps itself (the twin's W2: M/d = 0.86 ms against a 20 Hz lag).
+    r_scale: per joint s_j (one value: every joint), every R_ij becoming
+    diag(s)^1/2 R_ij diag(s)^1/2; integral_weight: per joint, player 1's weight on z (one
+    value: every joint; the other players weigh z half as much, as Q22 = Q11 / 2). Both
+    empty: the design for the default uncertainty box (analysis.box_design,
+    `baxter-nash design`), which `baxter-nash design` re-derives. The augmented game is
+    solved and certified by the project's own coupled-Riccati solver. cancel_damping:
+    the law cancels the model's joint damping (as eq. (8) does); false (the default)
+    leaves it to act, as an arm whose torque loop is slower than a joint damps itself
+    needs (the twin's W2: M/d = 0.86 ms against a 20 Hz lag), and the design accounts
+    for it.
     """
 
     game: Nash = field(default_factory=Nash)
-    integral_weights: list[float] = field(default_factory=list)
-    r_scale: typing.Optional[float] = None
+    r_scale: list[float] = field(default_factory=list)
+    integral_weight: list[float] = field(default_factory=list)
     anti_windup: bool = True
-    cancel_damping: bool = True
+    cancel_damping: bool = False
 
     def validate(self, prefix, n_joints):
         validate_borrowed_game(self.game, f"{prefix}.game", "NashIntegral", n_joints,
                                infinite_only=True)
-        players = self.game.n_players
-        if self.integral_weights and len(self.integral_weights) != players:
-            raise ConfigError(f"{prefix}.integral_weights: {self.integral_weights!r} is invalid; "
-                              f"give one weight per player ({players}), or [] for the derived "
-                              "design")
-        for k, w in enumerate(self.integral_weights):
-            check_number(f"{prefix}.integral_weights[{k}]", w, 0.0, 1e9, low_open=False)
-        if self.r_scale is not None:
-            check_number(f"{prefix}.r_scale", self.r_scale, 0.0, 1e6)
+        for name, low, high in (("r_scale", 0.0, 1e6), ("integral_weight", 0.0, 1e12)):
+            values = getattr(self, name)
+            if len(values) not in (0, 1, n_joints):
+                raise ConfigError(f"{prefix}.{name}: {values!r} is invalid; give one value per "
+                                  f"joint ({n_joints}), one for every joint, or [] for the "
+                                  "default box's design")
+            for k, v in enumerate(values):
+                check_number(f"{prefix}.{name}[{k}]", v, low, high, low_open=name == "r_scale")
+        if bool(self.r_scale) != bool(self.integral_weight):
+            raise ConfigError(f"{prefix}: r_scale {self.r_scale!r} and integral_weight "
+                              f"{self.integral_weight!r} go together; give both, or neither "
+                              "for the default box's design")
         return self
 
     def weights(self):
-        """(integral weights per player, r_scale), the derived design where not given."""
-        w = integral_design.INTEGRAL_WEIGHT
-        derived = [w] + [w / 2] * (self.game.n_players - 1)
-        return (list(self.integral_weights) or derived,
-                integral_design.R_SCALE if self.r_scale is None else self.r_scale)
+        """(per player, the per-joint integral weights; per-joint r_scale), the default
+        box's design where not given."""
+        n = self.game.lq_game(prefix="controller.game").n // 2
+        scale = np.broadcast_to(np.asarray(self.r_scale or box_design.DEFAULT_R_SCALE,
+                                           dtype=float), (n,))
+        w = np.broadcast_to(np.asarray(self.integral_weight
+                                       or box_design.DEFAULT_INTEGRAL_WEIGHT, dtype=float), (n,))
+        return [w] + [0.5 * w] * (self.game.n_players - 1), scale
 
     def solve(self, duration=None):
         """(LQ game, solution) of the integral-augmented game (cached, bounded)."""
@@ -72,7 +81,8 @@ class NashIntegral(GameController):
             game = games.integral_game(base, weights, self.game.alpha, r_scale=scale)
             return game, an.solve_nash_care(game, tol=self.game.tolerance,
                                             max_iter=self.game.max_iterations)
-        return _SOLVED.get((repr(self.game), repr(self.weights())), solve)
+        return _SOLVED.get((repr(self.game), repr(self.r_scale), repr(self.integral_weight)),
+                           solve)
 
     def label(self):
         return "NashIntegral"

@@ -13,7 +13,7 @@ from baxter_nash.diagrams.identification.fit import identify
 from baxter_nash.diagrams.scenario import apply_overrides
 
 TRACKING = ("controller: !NashIntegral {game: {preset: paper}, cancel_damping: false, "
-            "r_scale: 0.001, integral_weights: [300000.0, 150000.0]}")
+            "r_scale: [0.001], integral_weight: [300000.0]}")
 
 
 def one_seed(scenario, seed, length_s):

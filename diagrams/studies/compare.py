@@ -36,7 +36,7 @@ COLUMNS = ("controller", "world", "tracking_error_rms_after_settling_max_rad",
 def _default_controllers():
     return [Nash(preset="paper"), InverseDynamicsPD(matched=Nash(preset="paper")),
             TeamLQR(game=Nash(preset="paper")), PDGravity(gains="rethink"),
-            PDGravity(gains="matched"), NashIntegral(game=Nash(preset="paper"))]
+            PDGravity(gains="matched"), NashIntegral()]
 
 
 @dataclass

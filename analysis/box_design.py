@@ -21,9 +21,12 @@ delay swept (analysis.sampled.continuous_delay_margin).
 
 Per joint, the design's weights lie on one path of stiffness levels: input weights
 R_ij times s_j and integral weight w_j = c / s_j^2 for player 1 (half for the others,
-as Q22 = Q11 / 2). `choose_box_design` starts every joint at the gentlest level and
-stiffens, one level at a time, each joint whose own error misses a goal at some corner,
-until every goal holds or a limit (torque, delay margin, the path's end) forbids it.
+as Q22 = Q11 / 2). `search_shape` starts every joint at the gentlest level and
+stiffens, one level at a time, each joint whose own error misses a goal at some corner
+(every joint while a corner is unstable), until every error goal holds, and then judges
+the torque and the delay margin; a stiffened joint's torque over its goal, or the path's
+end, stops it first. `choose_box_design` takes, over the shapes c, the design meeting
+every goal with the largest delay margin.
 """
 
 from __future__ import annotations
@@ -109,7 +112,8 @@ class Response:
     stable: bool
 
     def combined(self, causes):
-        """The worst |e1| (k, n) and the sign vectors over the initial error and `causes`."""
+        """e1 (k, n) for each sign choice of the signed causes, with the initial error and
+        `causes` only, and those sign vectors."""
         n = self.states.shape[1] // 3
         pick = np.array([1.0] + [1.0 if c in causes else 0.0 for c in self.causes])
         signs = [pick * sg for sg in _sign_choices(self.causes, self.signed)]
@@ -146,36 +150,39 @@ def solve_at(base_game, alpha, r_scale, integral_weight):
 
 @small_matrices
 def response(corner: CornerModel, K):
-    """The corner's closed loop under u = -K x (module docstring), each part apart
-    (one matrix exponential per sample interval, reused while A and B hold still)."""
+    """The corner's closed loop under u = -K x (module docstring), each part apart (one
+    matrix exponential per sample interval, reused while A, B and the interval hold)."""
     k, n3 = corner.A.shape[:2]
     n = n3 // 3
     causes = list(corner.disturbances)
     D = np.stack([corner.disturbances[c] for c in causes], axis=2)    # (k, n, m)
     X = np.zeros((n3, 1 + len(causes)))
     X[:, 0] = corner.x0
-    Bd = np.zeros((n3, n))
-    Bd[2 * n:] = np.eye(n)
-    states = [X.copy()]
-    stable = True
-    E, last = None, None
+    states, stable = [X.copy()], True
+    held = None                             # (interval, its length, Phi, Gamma)
     for i in range(k - 1):
         h = corner.times[i + 1] - corner.times[i]
-        key = (h, i) if last is None or not _same(corner, i, last[1], h, last[0]) else last
-        if key is not last:
+        if held is None or not _same(corner, i, held[0], h, held[1]):
             A_cl = corner.A[i] - corner.B[i] @ K
-            if i % 10 == 0 and np.max(np.linalg.eigvals(A_cl).real) >= 0:
-                stable = False
-            M = np.zeros((n3 + n, n3 + n))
-            M[:n3, :n3], M[:n3, n3:] = A_cl, Bd
-            E = sla.expm(M * h)
-            last = key
-        X = E[:n3, :n3] @ X
-        X[:, 1:] += E[:n3, n3:] @ D[i]
+            stable = stable and np.max(np.linalg.eigvals(A_cl).real) < 0
+            held = (i, h, *_interval_map(A_cl, n, h))
+        X = held[2] @ X
+        X[:, 1:] += held[3] @ D[i]
         states.append(X.copy())
     S = np.array(states)
     return Response(corner.times, S, causes, tuple(corner.signed),
                     bool(stable and np.all(np.isfinite(S))))
+
+
+def _interval_map(A_cl, n, h):
+    """(Phi, Gamma): x(t + h) = Phi x(t) + Gamma d for d held over the interval, d
+    entering e2' (the last n states)."""
+    n3 = A_cl.shape[0]
+    M = np.zeros((n3 + n, n3 + n))
+    M[:n3, :n3] = A_cl
+    M[2 * n:n3, n3:] = np.eye(n)
+    E = sla.expm(M * h)
+    return E[:n3, :n3], E[:n3, n3:]
 
 
 def _same(corner, i, j, h, h_j):

@@ -184,3 +184,14 @@ def test_a_bad_box_is_refused_naming_its_field(tmp_path, capsys, text, match):
     import re
     assert re.search(match, err), err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_written_controller_section_is_what_run_reads():
+    """design's controller.yaml, given to run as an override, is the designed controller."""
+    from baxter_nash.diagrams.scenario import apply_overrides
+    designed = NashIntegral(r_scale=list(bd.DEFAULT_R_SCALE),
+                            integral_weight=list(bd.DEFAULT_INTEGRAL_WEIGHT))
+    scenario = apply_overrides(Scenario(), [ds.controller_yaml(designed)])
+    assert scenario.controller == designed
+    np.testing.assert_array_equal(sum(scenario.controller.solve()[1].K),
+                                  sum(NashIntegral().solve()[1].K))

@@ -192,8 +192,23 @@ def schema_reference():
         for kind in kinds:
             text = dump_typed(dataclasses.replace(Scenario(), **{slot: kind()}))
             lines += ["# " + ln for ln in _slot_lines(text, slot)]
+            lines += ["# " + ln for ln in _unset_lines(kind(), "  ")]
         lines.append("")
     return "\n".join(lines) + "\n"
+
+
+def _unset_lines(config, indent):
+    """`name: null` for each optional field left unset (which a dump omits), nested
+    configs' included, e.g. a Nash game's custom `weights`."""
+    out = []
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if value is None:
+            out.append(f"{indent}{f.name}: null   # optional, unset by default")
+        elif dataclasses.is_dataclass(value):
+            inner = _unset_lines(value, indent + "  ")
+            out += [f"{indent}{f.name}:  # (its unset fields)"] + inner if inner else []
+    return out
 
 
 def _slot_lines(text, slot):

@@ -88,8 +88,8 @@ class Loop:
 class Goals:
     """What every corner must meet. final_error_rad at the run's end; rms_rad after
     settle_s to the trajectory's end on every joint (with the twin's causes);
-    torque_fraction of every effort limit; delay_margin_s the largest stable command
-    latency at least this."""
+    torque_fraction of every effort limit; min_stable_command_latency_s: the largest
+    stable command latency at least this."""
 
     final_error_rad: float
     rms_rad: float
@@ -97,7 +97,7 @@ class Goals:
     trajectory_end_s: float
     torque_fraction: float
     effort_limits: np.ndarray
-    delay_margin_s: float
+    min_stable_command_latency_s: float
 
 
 @dataclass
@@ -130,7 +130,7 @@ class BoxDesign:
     integral_weight: list
     shape: float
     corners: dict = field(default_factory=dict)
-    delay_margin_s: float = float("nan")
+    largest_stable_command_latency_s: float = float("nan")
     meets: bool = False
     search: list = field(default_factory=list)
 
@@ -220,46 +220,43 @@ def _sign_choices(causes, signed):
     return choices
 
 
-def delay_margin(corner: CornerModel, K, loop: Loop, alpha):
+def largest_stable_command_latency(corner: CornerModel, K, loop: Loop, alpha):
     """The largest stable command latency of the corner's held posture (its last sample)
     with the loop's actuator lag and velocity filter (module docstring), in s."""
     A, B = corner.A[-1], corner.B[-1]
-    n3 = A.shape[0]
-    n = n3 // 3
-    parts = [n3]
-    if loop.actuator_hz:
-        wa = 2 * np.pi * loop.actuator_hz
-        parts.append(n)
-    if loop.filter_hz:
-        wf = 2 * np.pi * loop.filter_hz
-        parts.append(n)
-    size = sum(parts)
-    Aa = np.zeros((size, size))
-    Ba = np.zeros((size, n))
-    Aa[:n3, :n3] = A
-    at = n3
-    if loop.actuator_hz:
-        Aa[:n3, at:at + n] = B
-        Aa[at:at + n, at:at + n] = -wa * np.eye(n)
-        Ba[at:at + n] = wa * np.eye(n)
-        at += n
-    else:
-        Ba[:n3] = B
-    Km = np.zeros((n, size))
-    Km[:, :n3] = K
-    if loop.filter_hz:
-        # The filtered e1' replaces e2 - alpha e1 in the measured e2 = e1' + alpha e1.
-        velocity = np.zeros((n, n3))
-        velocity[:, 2 * n:] = np.eye(n)
-        velocity[:, n:2 * n] = -alpha * np.eye(n)
-        Aa[at:at + n, :n3] = wf * velocity
-        Aa[at:at + n, at:at + n] = -wf * np.eye(n)
-        Km[:, :n3] -= K[:, 2 * n:] @ velocity
-        Km[:, at:at + n] = K[:, 2 * n:]
-    if np.max(np.linalg.eigvals(Aa - Ba @ Km).real) >= 0:
+    n = B.shape[1]
+    velocity = np.zeros((n, A.shape[0]))           # e1' = e2 - alpha e1
+    velocity[:, 2 * n:] = np.eye(n)
+    velocity[:, n:2 * n] = -alpha * np.eye(n)
+    A, B, Km = _lagged(A, B, K, loop.actuator_hz)
+    A, B, Km = _filtered(A, B, Km, loop.filter_hz, velocity, K[:, 2 * n:])
+    if np.max(np.linalg.eigvals(A - B @ Km).real) >= 0:
         return 0.0
-    total = continuous_delay_margin(Aa, Ba, Km)
-    return float(total - loop.age_s - 0.5 * loop.period_s)
+    return float(continuous_delay_margin(A, B, Km) - loop.age_s - 0.5 * loop.period_s)
+
+
+def _lagged(A, B, K, hz):
+    """The loop with a first-order actuator lag of bandwidth hz between command and arm
+    (unchanged for hz 0)."""
+    if not hz:
+        return A, B, K
+    w, m, n = 2 * np.pi * hz, A.shape[0], B.shape[1]
+    Aa = np.block([[A, B], [np.zeros((n, m)), -w * np.eye(n)]])
+    Ba = np.vstack([np.zeros((m, n)), w * np.eye(n)])
+    return Aa, Ba, np.hstack([K, np.zeros((n, n))])
+
+
+def _filtered(A, B, K, hz, velocity, K_e2):
+    """The loop whose measured e1' (velocity @ x, inside e2 = e1' + alpha e1) comes through a
+    first-order filter of bandwidth hz: the filter's state replaces it in what K sees."""
+    if not hz:
+        return A, B, K
+    w, m, n = 2 * np.pi * hz, A.shape[0], velocity.shape[0]
+    V = np.zeros((n, m))
+    V[:, :velocity.shape[1]] = velocity
+    Aa = np.block([[A, np.zeros((m, n))], [w * V, -w * np.eye(n)]])
+    Ba = np.vstack([B, np.zeros((n, B.shape[1]))])
+    return Aa, Ba, np.hstack([K - K_e2 @ V, K_e2])
 
 
 @dataclass
@@ -270,7 +267,7 @@ class Evaluation:
     final_error: dict
     rms: dict
     torque_fraction: dict
-    delay_margin_s: dict = field(default_factory=dict)
+    largest_stable_command_latency_s: dict = field(default_factory=dict)
 
     def worst(self, figure):
         return np.max(np.array(list(getattr(self, figure).values())), axis=0)
@@ -319,10 +316,10 @@ def search_shape(base_game, alpha, corners, goals, loop, shape, step=1, start=0)
                          torque_fraction=ev.worst("torque_fraction").tolist(),
                          stable=all(ev.stable.values())))
         if miss is not None and not miss.any():
-            margins = {c.label: delay_margin(c, K, loop, alpha) for c in corners}
-            ev.delay_margin_s = margins
-            meets = (not over.any()) and min(margins.values()) >= goals.delay_margin_s
-            rows[-1].update(delay_margin_s=min(margins.values()), meets=meets)
+            margins = {c.label: largest_stable_command_latency(c, K, loop, alpha) for c in corners}
+            ev.largest_stable_command_latency_s = margins
+            meets = (not over.any()) and min(margins.values()) >= goals.min_stable_command_latency_s
+            rows[-1].update(largest_stable_command_latency_s=min(margins.values()), meets=meets)
             return BoxDesign(r_scale.tolist(), w.tolist(), shape, _corner_rows(ev),
                              min(margins.values()), meets), rows
         stiffen = np.ones(n, dtype=bool) if miss is None else miss
@@ -335,9 +332,9 @@ def search_shape(base_game, alpha, corners, goals, loop, shape, step=1, start=0)
 def _corner_rows(ev: Evaluation):
     return {label: dict(stable=ev.stable[label],
                         final_error_rad=ev.final_error[label].tolist(),
-                        rms_after_settling_rad=ev.rms[label].tolist(),
-                        peak_torque_fraction=ev.torque_fraction[label].tolist(),
-                        delay_margin_s=ev.delay_margin_s.get(label))
+                        tracking_error_rms_after_settling_rad=ev.rms[label].tolist(),
+                        peak_torque_fraction_of_limit=ev.torque_fraction[label].tolist(),
+                        largest_stable_command_latency_s=ev.largest_stable_command_latency_s.get(label))
             for label in ev.stable}
 
 
@@ -349,6 +346,7 @@ def choose_box_design(base_game, alpha, corners, goals, loop, shapes=SHAPES, ste
         d, r = search_shape(base_game, alpha, corners, goals, loop, c, step)
         designs.append(d)
         rows += r
-    best = max(designs, key=lambda d: (d.meets, np.nan_to_num(d.delay_margin_s, nan=-1.0)))
+    best = max(designs, key=lambda d: (d.meets, np.nan_to_num(
+        d.largest_stable_command_latency_s, nan=-1.0)))
     best.search = rows
     return best

@@ -14,6 +14,11 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 
+def friction_torque(coulomb, viscous, smoothing_speed, v):
+    """tau_f = -(f_c tanh(v / v_s) + b v), per joint (any scalar type of v)."""
+    return -(coulomb * np.tanh(v / smoothing_speed) + viscous * v)
+
+
 @TemplateSystem.define("JointFriction_", T_list=[float, AutoDiffXd])
 def JointFriction_(T):
 
@@ -38,8 +43,8 @@ def JointFriction_(T):
 
         def CalcGeneralizedForce(self, context, output):
             v = self.state.Eval(context)[self.n:]
-            output.SetFromVector(-(self.coulomb * np.tanh(v / self.smoothing_speed)
-                                   + self.viscous * v))
+            output.SetFromVector(friction_torque(self.coulomb, self.viscous,
+                                                 self.smoothing_speed, v))
 
     return Impl
 

@@ -3,6 +3,7 @@ the design model against closed forms and Drake's runs, the default design re-de
 and the default NashIntegral on the ideal arm and the twin against the issue's goals."""
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -10,15 +11,16 @@ import pytest
 from baxter_nash import diagrams, models
 from baxter_nash.analysis import box_design as bd
 from baxter_nash.analysis.error_system import integral_error_system
-from baxter_nash.diagrams import ArmDeviation, NashIntegral, Scenario
+from baxter_nash.diagrams import ArmDeviation, Hardware, NashIntegral, Scenario, cli
 from baxter_nash.diagrams.arm import arm_plant
 from baxter_nash.diagrams.loop.closed_loop import scenario_plan
+from baxter_nash.diagrams.scenario import apply_overrides
 from baxter_nash.diagrams.stability.sampled import linearize_twin
 from baxter_nash.diagrams.studies import design as ds
 from baxter_nash.diagrams.studies.design_model import corner_model
-from baxter_nash.systems import ErrorIntegrator
+from baxter_nash.systems import ErrorIntegrator, SmoothJointTrajectory
 
-SDK_TOLERANCE_RAD = np.deg2rad(0.5)
+SDK_TOLERANCE_RAD = np.deg2rad(0.5)         # Baxter's SDK joint position tolerance
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +58,6 @@ def test_a_mass_error_enters_as_the_input_gain_one_over_the_scale_and_a_gravity_
     s = 1.25
     law = _law()
     arm = arm_plant(ArmDeviation(mass_scale=s, damping_scale=0.0))[0]
-    from baxter_nash.systems import SmoothJointTrajectory
     c = corner_model("heavy", law, arm, SmoothJointTrajectory.constant(q), np.array([0.0]),
                      1.0, np.zeros(3 * q.size), {})
     n = q.size
@@ -74,7 +75,7 @@ def test_the_linear_design_model_predicts_drakes_run_at_the_heaviest_corner(corn
     started at the design's worst initial error, against the corner's linear model: the
     same errors after settling (where the design's RMS and final error are judged), the
     same peaks within 20 % (the first second's 0.05 rad errors are not small)."""
-    corner = next(c for c in corners if c.label == ds._label(1.25, 2.0))
+    corner = next(c for c in corners if c.label == ds.corner_label(1.25, 2.0))
     scenario = Scenario(controller=NashIntegral(), plant=ArmDeviation(mass_scale=1.25,
                                                                       payload_kg=2.0))
     loop = diagrams.build_closed_loop(scenario)
@@ -110,15 +111,16 @@ def test_the_default_nash_integral_is_the_design_of_the_default_box(config, corn
     assert rows[-1]["levels"] == list(bd.DEFAULT_LEVELS)
     np.testing.assert_allclose(design.r_scale, bd.DEFAULT_R_SCALE, rtol=1e-12)
     np.testing.assert_allclose(design.integral_weight, bd.DEFAULT_INTEGRAL_WEIGHT, rtol=1e-12)
-    measured("default design: linear delay margin (s)", design.delay_margin_s)
-    assert design.meets and design.delay_margin_s >= 2 * config.design.twin.command_latency_s
+    latency = design.largest_stable_command_latency_s
+    measured("default design: linear model's largest stable command latency (s)", latency)
+    assert design.meets and latency >= 2 * config.design.twin.command_latency_s
 
 
 def test_the_default_nash_integral_holds_the_twin(config, measured):
     """On the twin (link errors 5 %): every joint's RMS after settling within the SDK's
     0.5 deg, peak torque within 90 % of every limit, and Drake's linearisation of the
     sampled loop stable up to a command latency of at least 10 ms."""
-    twin = dataclasses.replace(ds._twin_world(config), controller=NashIntegral())
+    twin = dataclasses.replace(ds.twin_world(config), controller=NashIntegral())
     run = diagrams.simulate(twin)
     rms = run.metrics["tracking_error_rms_after_settling_rad"]
     measured("twin: worst RMS after settling (rad), peak torque / limit",
@@ -149,8 +151,6 @@ def test_anti_windup_keeps_the_integral_of_a_saturated_joint_bounded(measured):
     """A 12 kg payload asks S1 for more than its 100 N m while the arm holds home, on
     hardware that clips at the effort limits: without anti-windup S1's integral grows
     for as long as it is clipped; with it, it stays where the limit was reached."""
-    from baxter_nash.diagrams import Hardware
-    from baxter_nash.systems import SmoothJointTrajectory
     home = SmoothJointTrajectory.constant(models.ARM.home)
     zs = {}
     for anti in (True, False):
@@ -170,25 +170,23 @@ def test_anti_windup_keeps_the_integral_of_a_saturated_joint_bounded(measured):
 
 
 @pytest.mark.parametrize("text, match", [
-    ("design: {mass_scale: [1.3, 0.8]}\n", r"design.mass_scale: \[1.3, 0.8\] is invalid; give \[low, high\]"),
+    ("design: {mass_scale: [1.3, 0.8]}\n",
+     r"design.mass_scale: \[1.3, 0.8\] is invalid; give \[low, high\]"),
     ("design: {payload_kg: [0, -1]}\n", r"design.payload_kg"),
     ("design: {goals: {torque_fraction: 1.5}}\n", r"design.goals.torque_fraction: 1.5 is invalid"),
 ])
 def test_a_bad_box_is_refused_naming_its_field(tmp_path, capsys, text, match):
-    from baxter_nash.diagrams import cli
     f = tmp_path / "box.yaml"
     f.write_text(text)
     assert cli.main(["design", "--config", str(f), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1
-    import re
     assert re.search(match, err), err
     assert not (tmp_path / "out").exists()
 
 
 def test_the_written_controller_section_is_what_run_reads():
     """design's controller.yaml, given to run as an override, is the designed controller."""
-    from baxter_nash.diagrams.scenario import apply_overrides
     designed = NashIntegral(r_scale=list(bd.DEFAULT_R_SCALE),
                             integral_weight=list(bd.DEFAULT_INTEGRAL_WEIGHT))
     scenario = apply_overrides(Scenario(), [ds.controller_yaml(designed)])

@@ -63,10 +63,9 @@ class NashIntegral(GameController):
                               "for the default box's design")
         return self
 
-    def weights(self):
-        """(per player, the per-joint integral weights; per-joint r_scale), the default
+    def weights(self, n):
+        """(per player, the n per-joint integral weights; per-joint r_scale), the default
         box's design where not given."""
-        n = self.game.lq_game(prefix="controller.game").n // 2
         scale = np.broadcast_to(np.asarray(self.r_scale or box_design.DEFAULT_R_SCALE,
                                            dtype=float), (n,))
         w = np.broadcast_to(np.asarray(self.integral_weight
@@ -76,8 +75,8 @@ class NashIntegral(GameController):
     def solve(self, duration=None):
         """(LQ game, solution) of the integral-augmented game (cached, bounded)."""
         def solve():
-            weights, scale = self.weights()
             base = self.game.lq_game(prefix="controller.game")
+            weights, scale = self.weights(base.n // 2)
             game = games.integral_game(base, weights, self.game.alpha, r_scale=scale)
             return game, an.solve_nash_care(game, tol=self.game.tolerance,
                                             max_iter=self.game.max_iterations)

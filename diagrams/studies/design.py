@@ -25,7 +25,8 @@ from baxter_nash.diagrams.controllers import Nash, NashIntegral
 from baxter_nash.diagrams.hardware import Hardware
 from baxter_nash.diagrams.loop.closed_loop import scenario_plan
 from baxter_nash.diagrams.scenario import Scenario
-from baxter_nash.diagrams.studies.design_model import corner_model
+from baxter_nash.diagrams.studies.design_model import SAMPLE_PERIOD_S, corner_model
+from baxter_nash.systems.joint_friction import friction_torque
 
 SDK_TOLERANCE_RAD = float(np.deg2rad(0.5))
 
@@ -121,19 +122,19 @@ def _causes(box: DesignBox):
     causes = {}
     if hw.coulomb_friction_nm:
         fc = np.asarray(hw.coulomb_friction_nm, dtype=float)
-        causes["friction"] = lambda arm, q, v: -fc * np.tanh(v / hw.friction_smoothing_rad_s)
+        vs = hw.friction_smoothing_rad_s
+        causes["friction"] = lambda arm, q, v: friction_torque(fc, 0.0, vs, v)
     if hw.gravity_model_error:
         causes["gravity_residual"] = lambda arm, q, v: hw.gravity_model_error * arm.gravity(q)
     return causes
 
 
-def design_models(cfg: DesignConfig, sample_period=None):
-    """A CornerModel per corner of the box (the law without damping when the controller
-    leaves it to act, as NashIntegral's default does)."""
-    from baxter_nash.diagrams.studies.design_model import SAMPLE_PERIOD_S
+def design_models(cfg: DesignConfig):
+    """A CornerModel per corner of the box (the law without damping, which NashIntegral's
+    default leaves to act)."""
     box, base = cfg.design, cfg.base
     traj = scenario_plan(base).trajectory
-    times = np.arange(0.0, base.duration + 1e-9, sample_period or SAMPLE_PERIOD_S)
+    times = np.arange(0.0, base.duration + 1e-9, SAMPLE_PERIOD_S)
     law = arm_plant(ArmDeviation(damping_scale=0.0))[0]
     n = traj.n
     e1 = -base.initial_error * np.ones(n)          # q(0) = q_des(0) + the largest error
@@ -142,13 +143,12 @@ def design_models(cfg: DesignConfig, sample_period=None):
     out = []
     for ms, pl in box.corners():
         arm = arm_plant(ArmDeviation(mass_scale=ms, payload_kg=pl))[0]
-        model = corner_model(_label(ms, pl), law, arm, traj, times, box.game.alpha, x0, causes)
-        model.signed = ("gravity_residual",)
-        out.append(model)
+        out.append(corner_model(corner_label(ms, pl), law, arm, traj, times, box.game.alpha, x0,
+                                causes, signed=("gravity_residual",)))
     return out
 
 
-def _label(mass_scale, payload):
+def corner_label(mass_scale, payload):
     return f"mass x{mass_scale:g}, payload {payload:g} kg"
 
 
@@ -159,7 +159,8 @@ def goals_of(cfg: DesignConfig):
                     settle_s=SETTLE_TIME_S, trajectory_end_s=base.trajectory_duration,
                     torque_fraction=g.torque_fraction,
                     effort_limits=_effort_limits(),
-                    delay_margin_s=g.delay_margin_factor * box.twin.command_latency_s)
+                    min_stable_command_latency_s=g.delay_margin_factor
+                    * box.twin.command_latency_s)
 
 
 def _effort_limits():
@@ -178,13 +179,7 @@ def controller_of(design: bd.BoxDesign, game: Nash):
                         integral_weight=[float(w) for w in design.integral_weight])
 
 
-def _ideal_world(base):
-    """The base on the ideal arm: no hardware effects, the welded world, a continuous plant."""
-    from baxter_nash.diagrams.scenario import as_welded
-    return dataclasses.replace(as_welded(base), hardware=Hardware())
-
-
-def _twin_world(cfg):
+def twin_world(cfg):
     box, base = cfg.design, cfg.base
     return dataclasses.replace(base, hardware=box.twin, plant=dataclasses.replace(
         base.plant, link_perturbation=box.link_perturbation))
@@ -204,25 +199,29 @@ def _sim_row(label, result, settle=False):
 
 def simulated_checks(cfg, controller, say, delay_hold_s=6.0):
     """Drake's runs of the design: the ideal arm at every corner and on the seeded sample
-    (final error, peak torque), the twin (RMS after settling, peak torque), and the
-    twin's delay margin (Drake's linearisation) simulated at 0.9 and 1.1 times it."""
-    from baxter_nash.diagrams.run.simulate import simulate
+    (final error, peak torque), the twin as configured and on the same seeded sample (RMS
+    after settling, peak torque), and the twin's delay margin (Drake's linearisation)
+    simulated at 0.9 and 1.1 times it."""
+    from baxter_nash.diagrams.run.simulate import ideal_of, simulate
     from baxter_nash.diagrams.stability.sampled import LEFT_OUT, linearize_twin, smooth_part
     from baxter_nash.diagrams.stability.delay_check import check_margin, motion_after_task
     box = cfg.design
-    ideal = dataclasses.replace(_ideal_world(cfg.base), controller=controller)
+    ideal = dataclasses.replace(ideal_of(cfg.base), controller=controller)
     rows = []
-    cases = [(_label(ms, pl), ArmDeviation(mass_scale=ms, payload_kg=pl), ideal.seed)
+    cases = [(corner_label(ms, pl), ArmDeviation(mass_scale=ms, payload_kg=pl), ideal.seed)
              for ms, pl in box.corners()]
-    cases += [(f"sample {k}: " + _label(ms, pl) + f", links {box.link_perturbation:g}",
-               ArmDeviation(mass_scale=ms, payload_kg=pl, link_perturbation=box.link_perturbation),
-               seed) for k, (ms, pl, seed) in enumerate(box.sample())]
-    for label, plant, seed in cases:
+    drawn = [(f"sample {k}: " + corner_label(ms, pl) + f", links {box.link_perturbation:g}",
+              ArmDeviation(mass_scale=ms, payload_kg=pl, link_perturbation=box.link_perturbation),
+              seed) for k, (ms, pl, seed) in enumerate(box.sample())]
+    for label, plant, seed in cases + drawn:
         say(f"simulating the ideal arm: {label}")
         rows.append(_sim_row(label, simulate(dataclasses.replace(ideal, plant=plant, seed=seed))))
-    twin = dataclasses.replace(_twin_world(cfg), controller=controller)
-    say("simulating the twin")
-    twin_row = _sim_row("the twin", simulate(twin), settle=True)
+    twin = dataclasses.replace(twin_world(cfg), controller=controller)
+    twin_rows = []
+    for label, plant, seed in [("the twin", twin.plant, twin.seed)] + drawn:
+        say(f"simulating the twin: {label}")
+        twin_rows.append(_sim_row(label, simulate(dataclasses.replace(twin, plant=plant,
+                                                                      seed=seed)), settle=True))
     say("linearising the twin's sampled loop (Drake) for its delay margin")
     lin = linearize_twin(twin)
     margin = lin["largest_stable_command_latency_s"]
@@ -236,7 +235,7 @@ def simulated_checks(cfg, controller, say, delay_hold_s=6.0):
         checks["twin"] = check_margin(twin, margin, delay_hold_s)
         floor, _ = motion_after_task(twin, box.twin.command_latency_s, delay_hold_s)
         checks["twin_floor"] = floor
-    return dict(ideal=rows, twin=twin_row,
+    return dict(ideal=rows, twin=twin_rows,
                 twin_delay_margin=dict(model=lin["model"], left_out=lin["left_out"],
                                        largest_stable_command_latency_s=margin,
                                        spectral_radius=lin["spectral_radius"],
@@ -261,9 +260,11 @@ def verdicts(cfg, checks):
                                           <= box.goals.final_error_rad for r in ideal),
         ideal_peak_torque_within_limits=all(r["peak_torque_fraction_of_limit"] <= 1.0
                                             for r in ideal),
-        twin_rms_within_sdk_tolerance=twin["status"] == "ok" and
-        twin["tracking_error_rms_after_settling_max_rad"] <= SDK_TOLERANCE_RAD,
-        twin_peak_torque_within_goal=twin["peak_torque_fraction_of_limit"] <= limit,
+        twin_rms_within_sdk_tolerance=all(
+            r["status"] == "ok" and r["tracking_error_rms_after_settling_max_rad"]
+            <= SDK_TOLERANCE_RAD for r in twin),
+        twin_peak_torque_within_goal=all(r["peak_torque_fraction_of_limit"] <= limit
+                                         for r in twin),
         twin_delay_margin_within_goal=bool(margin["largest_stable_command_latency_s"]
                                            and margin["largest_stable_command_latency_s"] >= need),
         twin_delay_margin_confirmed_by_simulation=side.get(0.9) == "dies out"
@@ -284,14 +285,15 @@ def run_design(cfg, say=lambda text: None, simulate=True):
     report = dict(box=_box_summary(cfg), goals=dataclasses.asdict(cfg.design.goals),
                   design=dict(shape=design.shape, r_scale=design.r_scale,
                               integral_weight=design.integral_weight, meets=design.meets,
-                              delay_margin_s=design.delay_margin_s),
+                              largest_stable_command_latency_s=
+                              design.largest_stable_command_latency_s),
                   linear=dict(model=LINEAR_MODEL, corners=design.corners),
                   search=design.search)
     if simulate:
         from baxter_nash.diagrams.studies.compare import MARGINS_MODEL, margins_of
         say("the design's model-error margins on the ideal arm (Drake's linearisation)")
         report["linear"]["model_error_margins"] = dict(
-            model=MARGINS_MODEL, **margins_of(controller, _ideal_world(cfg.base)))
+            model=MARGINS_MODEL, **margins_of(controller, cfg.base))
         report["simulated"] = simulated_checks(cfg, controller, say)
         report["verdicts"] = verdicts(cfg, report["simulated"])
     return design, controller, report
@@ -338,12 +340,13 @@ def markdown(report):
              f"meets the linear goals: {'yes' if report['design']['meets'] else 'no'}", "",
              f"Linear model: {report['linear']['model']}.", "",
              "| corner (linear model) | final error max (rad) | RMS after settling max (rad) "
-             "| peak torque / limit | delay margin (ms) |", "|---|---:|---:|---:|---:|"]
+             "| peak torque / limit | largest stable command latency (ms) |",
+             "|---|---:|---:|---:|---:|"]
     for label, c in report["linear"]["corners"].items():
-        dm = c["delay_margin_s"]
+        dm = c["largest_stable_command_latency_s"]
         lines.append(f"| {label} | {max(c['final_error_rad']):.2e} | "
-                     f"{max(c['rms_after_settling_rad']):.2e} | "
-                     f"{max(c['peak_torque_fraction']):.2f} | "
+                     f"{max(c['tracking_error_rms_after_settling_rad']):.2e} | "
+                     f"{max(c['peak_torque_fraction_of_limit']):.2f} | "
                      f"{'-' if dm is None else f'{1e3 * dm:.1f}'} |")
     m = report["linear"].get("model_error_margins")
     if m:
@@ -356,13 +359,14 @@ def markdown(report):
                   "peak torque / limit |", "|---|---|---:|---:|"]
         lines += [f"| {r['case']} | {r['status']} | {r['final_error_max_rad']:.2e} | "
                   f"{r['peak_torque_fraction_of_limit']:.2f} |" for r in sim["ideal"]]
-        t = sim["twin"]
+        lines += ["", "| simulated (Drake), twin | status | RMS after settling max (rad) | "
+                  "peak torque / limit |", "|---|---|---:|---:|"]
+        lines += [f"| {r['case']} | {r['status']} | "
+                  f"{r['tracking_error_rms_after_settling_max_rad']:.2e} | "
+                  f"{r['peak_torque_fraction_of_limit']:.2f} |" for r in sim["twin"]]
         dm = sim["twin_delay_margin"]
-        lines += ["", f"Simulated twin: {t['status']}, RMS after settling max "
-                  f"{t['tracking_error_rms_after_settling_max_rad']:.2e} rad, peak torque "
-                  f"{t['peak_torque_fraction_of_limit']:.2f} of the limit; its delay margin "
-                  f"(Drake's linearisation of the sampled loop): "
-                  f"{1e3 * (dm['largest_stable_command_latency_s'] or 0):.0f} ms"]
+        lines += ["", "The twin's largest stable command latency (Drake's linearisation of the "
+                  f"sampled loop): {1e3 * (dm['largest_stable_command_latency_s'] or 0):.0f} ms"]
         sc = dm["simulated_check"]
         for c in sc["without_left_out"]:
             lines.append(f"- the twin without {', '.join(dm['left_out'])}, simulated at "

@@ -63,12 +63,13 @@ def _jacobians(law, arm, q, v, a):
     return Jq, Jv
 
 
-def corner_model(label, law_plant, arm_plant_, trajectory, times, alpha, x0, causes):
+def corner_model(label, law_plant, arm_plant_, trajectory, times, alpha, x0, causes, signed=()):
     """CornerModel of the arm `arm_plant_` under the law on `law_plant` along `trajectory`.
 
     e1 = q_des - q, e2 = e1' + alpha e1: e2' = (q_des'' - q'') + alpha e2 - alpha^2 e1, and
     q'' = f(q, q', q_des'' - sum u) is linearised at e = 0 (module docstring of
-    analysis.box_design). causes: {name: callable(arm, q, v) -> torque added at the joints}.
+    analysis.box_design). causes: {name: callable(arm, q, v) -> torque added at the joints};
+    signed: the causes whose sign is unknown.
     """
     law, arm = _Dynamics(law_plant), _Dynamics(arm_plant_)
     A0, Bd = integral_error_system(alpha, trajectory.n)
@@ -97,4 +98,4 @@ def corner_model(label, law_plant, arm_plant_, trajectory, times, alpha, x0, cau
             dist[name][i] = -np.linalg.solve(Mt, torque(arm, q, v))
         tau_ff[i] = law.torque(q, v, a)
         M_nom[i] = Mn
-    return CornerModel(label, np.asarray(times), A, B, dist, tau_ff, M_nom, x0)
+    return CornerModel(label, np.asarray(times), A, B, dist, tau_ff, M_nom, x0, tuple(signed))

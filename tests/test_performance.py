@@ -64,6 +64,14 @@ def test_the_first_logged_sample_out_of_bounds_is_the_departure():
     assert check.departure(t, X).time_s == 0.01
 
 
+def test_a_last_stretch_without_a_logged_sample_is_checked():
+    """A duration 5 ms past the last check (log period 10 ms) logs nothing in its last
+    stretch: the check finds nothing to check there and the run ends ok."""
+    assert list(check_times(0.255, 0.01)) == [0.25, 0.255]
+    result = run_loop(build_closed_loop(diagrams.Scenario(duration=0.255)))
+    assert result.status.ok and result.t[-1] == 0.25
+
+
 def _blas_threads():
     from threadpoolctl import threadpool_info
     return {p["filepath"]: p["num_threads"] for p in threadpool_info()

@@ -163,6 +163,8 @@ class LimitsCheck:
 
     def departure(self, t, X):
         """The first row of X (states at times t) outside, as a RunStatus, or None."""
+        if not len(X):
+            return None                       # a last stretch shorter than a log period
         if np.maximum.reduce(np.abs(X - self.middle) - self.half_width, axis=None) <= 0.0:
             return None                       # the usual case, in three operations
         n = self.loop.n

@@ -10,9 +10,16 @@ robot's own gravity model g_r (what it adds to every command):
 beta_k absorbs the arm's inertial error, gamma = 1 / (1 + gravity_model_error) is the
 true gravity over the robot's model (one scale for the arm: the model's masses are
 off by one factor), Fc_k and fv_k the Coulomb and viscous friction beyond the known
-damping d_k. Samples where a joint creeps (|v_k| below a threshold, where Coulomb
-friction is stiction) are left out of that joint's equation. The residuals are
-correlated in time (the derivatives are smoothed), so the covariance is Newey-West's.
+damping d_k. Left out of the fit:
+- a joint's samples where it is slow (|v_k| below a threshold, where Coulomb friction
+  is stiction), and a guard time either side;
+- every joint's samples within the guard time of any joint's change of direction: the
+  encoders sit behind the joints' play, so there a joint's reading stands still while
+  its link moves, and its wrong acceleration reaches every joint's equation through the
+  coupling M_kj (a bias of the shoulders' Coulomb levels otherwise);
+- the log's first and last stretch, where the smoothing has no samples on one side.
+The torque and the regressor are smoothed alike; the residuals are then correlated in
+time, so the covariance is Newey-West's.
 
 The command latency and the actuators' torque lag come from the commanded torque u:
 the joint receives lag(u(t - L) + g_r(t)); for each whole shift L a first-order ARX fit
@@ -100,6 +107,38 @@ class FrictionGravityFit:
                                          self.gravity_model_error + Z95 * g_err))
 
 
+def fitted_samples(v, min_speed, guard_steps, edge_steps):
+    """(T, n) bool: per joint, the samples the fit uses (module docstring): faster than
+    min_speed, guard_steps from any slower sample of the joint and from any joint's change
+    of direction, and edge_steps from either end of the log."""
+    T, n = v.shape
+    slow = np.abs(v) <= min_speed
+    turning = np.zeros(T, dtype=bool)
+    for k in range(n):
+        for start, stop in _runs(slow[:, k]):
+            before, after = v[max(start - 1, 0), k], v[min(stop, T - 1), k]
+            if start == 0 or stop == T or np.sign(before) != np.sign(after):
+                turning[start:stop] = True
+    used = ~_widened(slow, guard_steps) & ~_widened(turning[:, None], guard_steps)
+    used[:edge_steps] = used[T - edge_steps:] = False
+    return used
+
+
+def _runs(mask):
+    """(start, stop) of each run of True in a 1-D bool array."""
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
+    return zip(edges[0::2], edges[1::2])
+
+
+def _widened(mask, steps):
+    """mask (T, m) with every True spread `steps` samples either way along time."""
+    if not steps:
+        return mask
+    kernel = np.ones(2 * steps + 1)
+    return np.stack([np.convolve(mask[:, k].astype(float), kernel, mode="same") > 0.5
+                     for k in range(mask.shape[1])], axis=1)
+
+
 def regressor(v, rigid, gravity, moving, smooth=None):
     """(X, row joint, row time): the stacked rows of every joint's moving samples,
     columns [Fc_k, fv_k, beta_k] per joint, then gamma; each column through `smooth`
@@ -121,15 +160,14 @@ def regressor(v, rigid, gravity, moving, smooth=None):
     return np.vstack(rows), np.concatenate(joints), np.concatenate(times)
 
 
-def fit_friction_gravity(torque, v, rigid, gravity, damping, min_speed=0.05, lags=100,
-                         smooth=None):
+def fit_friction_gravity(torque, v, rigid, gravity, damping, min_speed=0.05, guard_steps=0,
+                         edge_steps=0, lags=100, smooth=None):
     """The least-squares fit of the module docstring. torque: measured joint torque
     (T, n); v: joint speeds; rigid: M qdd + C v of the nominal model; gravity: the
-    robot's own gravity model; damping: the known joint damping (n,). smooth: a linear
-    filter along time applied alike to the torque and every regressor column (the
-    rigid term from lightly smoothed, noisy accelerations: the filter then removes the
-    noise without biasing the fit as noise in a column would)."""
-    moving = np.abs(v) > min_speed
+    robot's own gravity model; damping: the known joint damping (n,); guard_steps,
+    edge_steps: `fitted_samples`. smooth: a linear filter along time applied alike to
+    the torque and every regressor column, or None where both come smoothed alike."""
+    moving = fitted_samples(v, min_speed, guard_steps, edge_steps)
     X, joint, time = regressor(v, rigid, gravity, moving, smooth)
     y = (smooth or (lambda x: x))(torque - damping * v)[time, joint]
     scale = np.sqrt(np.sum(X**2, axis=0))

@@ -40,6 +40,22 @@ def test_the_fit_recovers_known_levels_and_its_intervals_cover_them():
     assert 0.90 <= covered / 200 <= 0.99
 
 
+def test_the_samples_about_a_change_of_direction_are_left_out_for_every_joint():
+    """Joint 1 turns at sample 500 and joint 0 only slows (without turning) at 300: joint
+    0's own slow stretch is left out of its equation alone; joint 1's turn, of both."""
+    T = 1000
+    k = np.arange(T)
+    v = np.column_stack([0.5 - 0.48 * np.exp(-((k - 300) / 20.0) ** 2), 0.01 * (500 - k)])
+    used = ident.fitted_samples(v, min_speed=0.05, guard_steps=10, edge_steps=50)
+    assert not used[:50].any() and not used[-50:].any()
+    turn = np.flatnonzero(np.abs(v[:, 1]) <= 0.05)               # samples 495..505
+    near_turn = np.arange(turn[0] - 10, turn[-1] + 11)
+    assert not used[near_turn].any()                            # both joints
+    assert used[near_turn[0] - 1].all() and used[near_turn[-1] + 1].all()
+    assert used[300, 1] and not used[300, 0]                    # joint 0's slow stretch: its own
+    assert np.abs(v[300, 0]) <= 0.05
+
+
 def test_the_latency_search_finds_a_known_delay_and_lag():
     rng = np.random.default_rng(1)
     h, T, L, a = 0.001, 6000, 4, np.exp(-2 * np.pi * 20.0 * 0.001)
@@ -65,6 +81,7 @@ hardware:
   saturation: true
   torque_bandwidth_hz: 20.0
   coulomb_friction_nm: [0.17, 0.203, 0.437, 0.1, 0.210, 0.159, 0.005]
+  backlash_rad: [0.0017, 0.0017, 0.0017, 0.0017, 0.0017, 0.0017, 0.0017]
   sensor_rate_hz: 1000.0
   encoder_ticks: 16384
   position_noise_rad: 0.0002
@@ -83,18 +100,16 @@ def twin_log(tmp_path_factory):
 
 
 def test_identify_recovers_the_twins_levels_from_its_log(twin_log, measured):
-    """A 20 s excitation of an exactly modelled twin with noise and encoders: the wrists'
-    Coulomb levels within 10 % (or 0.01 N m), the gravity model error, the latency, the
-    torque lag, the encoders' ticks and the noise. The shoulder and elbow joints, whose
-    friction is small beside their inertial torques, are within 25 % only: issue 21's
-    10 % is not met there (README, Calibration)."""
+    """A 20 s excitation of an exactly modelled twin with noise, encoders and the joints'
+    play: every joint's Coulomb level within 10 % (or 0.01 N m), the gravity model error,
+    the latency, the torque lag, the encoders' ticks and the noise."""
     cfg, report, path = twin_log
     assert report["regressor_condition_number"] < 10 and report["peak_torque_fraction"] <= 0.8
     r, hw = identify(read_log(path, models.ARM.joint_names))
     true = np.array(cfg.hardware.coulomb_friction_nm)
     found = np.array(r["coulomb_friction_nm"])
     measured("Coulomb identified / true", found / true)
-    tolerance = np.maximum(np.where(np.arange(7) >= 4, 0.10, 0.25) * true, 0.01)
+    tolerance = np.maximum(0.10 * true, 0.01)
     assert np.all(np.abs(found - true) <= tolerance)
     assert r["gravity_model_error"] == pytest.approx(0.02, abs=0.002)
     assert r["command_latency_periods"] == 4

@@ -19,22 +19,27 @@ from baxter_nash.diagrams.hardware import Hardware
 from baxter_nash.diagrams.identification.excite import nominal_plant, rigid_terms
 
 FRICTION_DECIMATION = 5          # the friction fit on every 5th sample (smoothed anyway)
-DERIVATIVE_WINDOW_S = 0.2        # the positions smoothed as the torque and regressor are
-FIT_WINDOW_S = 0.2               # the filter applied alike to torque and regressor
+FIT_WINDOW_S = 0.2               # one Savitzky-Golay window for torque, positions and derivatives
+GUARD_S = 0.1                    # about slow samples and changes of direction (the play)
+EDGE_S = 0.5                     # the log's ends: the start's transient, the filter's edges
 NOISE_WINDOW_S = 0.1             # the smoothing the position noise is measured about
 SATURATION_FRACTION = 0.98
 
 
 def _friction_gravity(log, plant, lim):
-    q_s, v_s, a_s = ident.smoothed(log.t, log.q, window_s=DERIVATIVE_WINDOW_S)
+    """The friction fit on the log smoothed once, at its own rate: the torque and the
+    gravity model by the Savitzky-Golay window the positions are differentiated by, so
+    that M(q) qdd from the smoothed second derivative matches the smoothed torque."""
+    q_s, v_s, a_s = ident.smoothed(log.t, log.q, window_s=FIT_WINDOW_S)
+    smooth = ident.savgol_smoother(log.period_s, FIT_WINDOW_S)
     pick = slice(None, None, FRICTION_DECIMATION)
     h = FRICTION_DECIMATION * log.period_s
     rigid, _ = rigid_terms(plant, q_s[pick], v_s[pick], a_s[pick])
-    fit = ident.fit_friction_gravity(log.effort_measured[pick], v_s[pick], rigid,
-                                     log.gravity_model_effort[pick], lim["damping"],
-                                     lags=max(1, int(FIT_WINDOW_S / h)),
-                                     smooth=ident.savgol_smoother(h, FIT_WINDOW_S))
-    return fit
+    return ident.fit_friction_gravity(
+        smooth(log.effort_measured)[pick], v_s[pick], rigid,
+        smooth(log.gravity_model_effort)[pick], lim["damping"],
+        guard_steps=int(round(GUARD_S / h)), edge_steps=int(round(EDGE_S / h)),
+        lags=max(1, int(FIT_WINDOW_S / h)))
 
 
 def identify(log):

@@ -20,7 +20,8 @@ from baxter_nash.diagrams.identification.excite import nominal_plant, rigid_term
 
 FRICTION_DECIMATION = 5          # the friction fit on every 5th sample (smoothed anyway)
 FIT_WINDOW_S = 0.2               # one Savitzky-Golay window for torque, positions and derivatives
-GUARD_S = 0.1                    # about slow samples and changes of direction (the play)
+GUARD_S = FIT_WINDOW_S           # about slow samples and turns: a kept sample's window stays
+                                 # half a window clear of them
 EDGE_S = 0.5                     # the log's ends: the start's transient, the filter's edges
 NOISE_WINDOW_S = 0.1             # the smoothing the position noise is measured about
 SATURATION_FRACTION = 0.98

@@ -61,6 +61,13 @@ def drive(tmp, name, duration, *sets, background=False):
         if not background else f"{_quote(args)} > {tmp}/{name}.log 2>&1{end}"
 
 
+def _until_driving(tmp, name, timeout_s=30):
+    """Wait until drive `name` has found the robot and started its task (its log says
+    "driving to"): its start-up time varies with the machine's load."""
+    return (f"for i in $(seq {10 * timeout_s}); do grep -q 'driving to' {tmp}/{name}.log "
+            "&& break; sleep 0.1; done\n")
+
+
 def finish(tmp):
     return "kill -TERM $ROBOT; wait $ROBOT; echo robot exit $?\n"
 
@@ -138,10 +145,11 @@ def test_a_tenth_of_the_states_lost_keeps_the_error_bounded_and_reported(tmp_pat
 
 def test_a_restarted_controller_picks_the_task_up_where_the_robot_is(tmp_path, measured):
     out = run_in_namespace(
-        robot(tmp_path, 16) + "sleep 0.3\n" + drive(tmp_path, "first", 24, background=True)
+        robot(tmp_path, 40) + "sleep 0.3\n" + drive(tmp_path, "first", 24, background=True)
         + "sleep 8\nkill -KILL $FIRST\nsleep 0.5\n"
         + drive(tmp_path, "second", 24, background=True)
-        + "sleep 6\nkill -TERM $SECOND; wait $SECOND\n" + finish(tmp_path), tmp_path)
+        + _until_driving(tmp_path, "second") + "sleep 3\nkill -TERM $SECOND; wait $SECOND\n"
+        + finish(tmp_path), tmp_path)
     second = _json(tmp_path / "second" / "drive.json")
     robot_report = _json(tmp_path / "robot" / "robot.json")
     changes = robot_report["mode_changes"]

@@ -114,7 +114,7 @@ def _wait_for_stage(parent, timeout=60):
 
 def test_two_runs_into_one_out_one_wins(work):
     out = work / "shared"
-    first = _run_process(out, duration="4")
+    first = _run_process(out, duration="100")     # long enough to outlast the second's start-up
     assert _wait_for_stage(work)
     second = _run_process(out, duration="4")
     err2 = second.communicate(timeout=120)[1]
@@ -123,7 +123,7 @@ def test_two_runs_into_one_out_one_wins(work):
     assert second.returncode == 2
     lines = err2.strip().splitlines()
     assert len(lines) == 1 and "another baxter-nash process is writing it" in lines[0], err2
-    assert json.loads((out / "metrics.json").read_text())["config"]["duration"] == 4.0
+    assert json.loads((out / "metrics.json").read_text())["config"]["duration"] == 100.0
     assert sorted(p.name for p in work.iterdir()) == ["shared"]
 
 

@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import binary_dilation, label
 from scipy.signal import savgol_filter
 
 Z95 = 1.959963984540054
@@ -115,37 +116,23 @@ def fitted_samples(v, min_speed, guard_steps, edge_steps):
     slow = np.abs(v) <= min_speed
     turning = np.zeros(T, dtype=bool)
     for k in range(n):
-        for start, stop in _runs(slow[:, k]):
-            before, after = v[max(start - 1, 0), k], v[min(stop, T - 1), k]
-            if start == 0 or stop == T or np.sign(before) != np.sign(after):
-                turning[start:stop] = True
-    used = ~_widened(slow, guard_steps) & ~_widened(turning[:, None], guard_steps)
+        runs, count = label(slow[:, k])
+        for i in range(1, count + 1):
+            idx = np.flatnonzero(runs == i)
+            start, stop = idx[0], idx[-1] + 1
+            if start == 0 or stop == T or np.sign(v[start - 1, k]) != np.sign(v[stop, k]):
+                turning[idx] = True
+    near = np.ones((2 * guard_steps + 1, 1), dtype=bool)
+    used = ~binary_dilation(slow, near) & ~binary_dilation(turning[:, None], near)
     used[:edge_steps] = used[T - edge_steps:] = False
     return used
 
 
-def _runs(mask):
-    """(start, stop) of each run of True in a 1-D bool array."""
-    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
-    return zip(edges[0::2], edges[1::2])
-
-
-def _widened(mask, steps):
-    """mask (T, m) with every True spread `steps` samples either way along time."""
-    if not steps:
-        return mask
-    kernel = np.ones(2 * steps + 1)
-    return np.stack([np.convolve(mask[:, k].astype(float), kernel, mode="same") > 0.5
-                     for k in range(mask.shape[1])], axis=1)
-
-
-def regressor(v, rigid, gravity, moving, smooth=None):
+def regressor(v, rigid, gravity, moving):
     """(X, row joint, row time): the stacked rows of every joint's moving samples,
-    columns [Fc_k, fv_k, beta_k] per joint, then gamma; each column through `smooth`
-    (a linear filter along time, the same the torque goes through) when given."""
+    columns [Fc_k, fv_k, beta_k] per joint, then gamma."""
     T, n = v.shape
-    smooth = smooth or (lambda x: x)
-    columns = [smooth(np.sign(v)), smooth(v), smooth(rigid), smooth(gravity)]
+    columns = [np.sign(v), v, rigid, gravity]
     rows, joints, times = [], [], []
     for k in range(n):
         idx = np.nonzero(moving[:, k])[0]
@@ -161,15 +148,15 @@ def regressor(v, rigid, gravity, moving, smooth=None):
 
 
 def fit_friction_gravity(torque, v, rigid, gravity, damping, min_speed=0.05, guard_steps=0,
-                         edge_steps=0, lags=100, smooth=None):
+                         edge_steps=0, lags=100):
     """The least-squares fit of the module docstring. torque: measured joint torque
     (T, n); v: joint speeds; rigid: M qdd + C v of the nominal model; gravity: the
     robot's own gravity model; damping: the known joint damping (n,); guard_steps,
-    edge_steps: `fitted_samples`. smooth: a linear filter along time applied alike to
-    the torque and every regressor column, or None where both come smoothed alike."""
+    edge_steps: `fitted_samples`. The torque and the signals come smoothed alike (the
+    caller's one filter)."""
     moving = fitted_samples(v, min_speed, guard_steps, edge_steps)
-    X, joint, time = regressor(v, rigid, gravity, moving, smooth)
-    y = (smooth or (lambda x: x))(torque - damping * v)[time, joint]
+    X, joint, time = regressor(v, rigid, gravity, moving)
+    y = (torque - damping * v)[time, joint]
     scale = np.sqrt(np.sum(X**2, axis=0))
     if np.any(scale == 0.0):
         raise ValueError("a parameter has no data: some joint never moves faster than "

@@ -45,12 +45,17 @@ from baxter_nash.analysis.threads import small_matrices
 LEVELS = tuple(10.0 ** (-k / 4.0) for k in range(25))
 SHAPES = (0.03, 0.1, 0.3, 1.0, 3.0)      # c of w = c / s^2
 
-# The design for the default box (`baxter-nash design --config scenarios/design.yaml`;
-# tests/test_design.py re-derives it): per joint, r_scale and player 1's integral weight.
+# The shape of the default box's design (`baxter-nash design --config scenarios/design.yaml`;
+# tests/test_design.py re-derives it); its per-joint levels are the arm's (an arm
+# description's `integral_level`).
 DEFAULT_SHAPE = 1.0
-DEFAULT_LEVELS = (8, 8, 9, 10, 11, 11, 13)
-DEFAULT_R_SCALE = tuple(LEVELS[k] for k in DEFAULT_LEVELS)
-DEFAULT_INTEGRAL_WEIGHT = tuple(DEFAULT_SHAPE / s ** 2 for s in DEFAULT_R_SCALE)
+
+
+def design_of_levels(levels, shape=DEFAULT_SHAPE):
+    """(r_scale, player 1's integral weight) per joint of stiffness levels k_j:
+    s_j = LEVELS[k_j], w_j = shape / s_j^2."""
+    r_scale = tuple(LEVELS[int(k)] for k in levels)
+    return r_scale, tuple(shape / s ** 2 for s in r_scale)
 
 
 @dataclass

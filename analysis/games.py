@@ -31,33 +31,46 @@ def paper_game(alpha=paper.ALPHA, quiet=False):
                                  allow_indefinite=True)
 
 
-def default_game(alpha=paper.ALPHA):
-    """PSD two-player game closest to the paper's intent (Q joint blocks floored)."""
-    return game_from_weights([paper.default_Q(), paper.paper_L()], paper.paper_R(), alpha)
+def default_game(alpha=paper.ALPHA, q11=None, l11=None):
+    """PSD two-player game closest to the paper's intent: the paper's block form (15) on
+    per-joint weights q11 and l11 (the paper's Q11 and L11 by default), each joint's Q
+    block floored (paper.floor_joint_blocks)."""
+    Q, L = paper.block_weights(q11, l11)
+    n = Q.shape[0] // 2
+    Q = paper.floor_joint_blocks(Q, paper.Q_FLOOR, n)
+    return game_from_weights([Q, L], paper.scalar_R(n), alpha)
 
 
-def three_player_game(alpha=paper.ALPHA):
-    """An N = 3 extension: the default game plus a third player weighting e1 only."""
-    n = paper.N_JOINTS
-    Q3 = np.block([[np.diag([20.0, 20, 20, 20, 10, 10, 10]), np.zeros((n, n))],
+def three_player_game(q3, alpha=paper.ALPHA, q11=None, l11=None):
+    """An N = 3 extension: the default game plus a third player weighting e1 by the
+    per-joint weights q3 (and e2 by 0.5), acting through the same input."""
+    Q, L = paper.block_weights(q11, l11)
+    n = Q.shape[0] // 2
+    Q3 = np.block([[np.diag(np.asarray(q3, dtype=float)), np.zeros((n, n))],
                    [np.zeros((n, n)), 0.5 * np.eye(n)]])
     I = np.eye(n)
-    R = [[paper.R11, paper.R12, 0.5 * I], [paper.R21, paper.R22, 0.5 * I],
-         [0.5 * I, 0.5 * I, 5.0 * I]]
-    return game_from_weights([paper.default_Q(), paper.paper_L(), Q3], R, alpha)
+    (r11, r12), (r21, r22) = paper.scalar_R(n)
+    R = [[r11, r12, 0.5 * I], [r21, r22, 0.5 * I], [0.5 * I, 0.5 * I, 5.0 * I]]
+    return game_from_weights([paper.floor_joint_blocks(Q, paper.Q_FLOOR, n), L, Q3], R, alpha)
 
 
-def preset_game(name, alpha=paper.ALPHA, n_players=2):
-    """A game by preset name ("paper" or "default"); n_players 3 extends the default."""
+def preset_game(name, alpha=paper.ALPHA, n_players=2, q11=None, l11=None, q3=None):
+    """A game by preset name: "paper" (verbatim, Baxter's seven joints only) or "default"
+    on per-joint weights q11, l11 (the paper's by default); n_players 3 extends the
+    default with a third player weighting e1 by q3."""
     if name not in PRESETS:
         raise ValueError(f"preset: {name!r} is unknown; choose one of {', '.join(PRESETS)}")
     if n_players == 3:
         if name != "default":
             raise ValueError("n_players: 3 players exist only for the 'default' preset")
-        return three_player_game(alpha)
+        if q3 is None:
+            raise ValueError("q3: the third player's per-joint weights are needed for 3 players")
+        return three_player_game(q3, alpha, q11, l11)
     if n_players != 2:
         raise ValueError(f"n_players: {n_players} is not offered by the presets (2 or 3)")
-    return paper_game(alpha, quiet=True) if name == "paper" else default_game(alpha)
+    if name == "paper":
+        return paper_game(alpha, quiet=True)
+    return default_game(alpha, q11, l11)
 
 
 def integral_game(game: LQGame, integral_weights, alpha, r_scale=1.0):

@@ -71,5 +71,25 @@ def floor_joint_blocks(Q, floor, n=N_JOINTS):
     return out
 
 
+def block_weights(q11=None, l11=None):
+    """(Q, L) in the paper's block form (15) on per-joint diagonals q11 and l11 (the
+    paper's Q11 and L11 by default): Q12 = 6 I, Q22 = 0.5 Q11, L12 = 2 I (the printed
+    L12, L21 symmetrised), L22 = 0.5 L11, as many joints as the diagonals have."""
+    q11 = np.diag(Q11) if q11 is None else np.asarray(q11, dtype=float)
+    l11 = np.diag(L11) if l11 is None else np.asarray(l11, dtype=float)
+    if q11.shape != l11.shape:
+        raise ValueError(f"q11, l11: {q11.size} and {l11.size} joints; give one per joint each")
+    I = np.eye(q11.size)
+    Q = np.block([[np.diag(q11), Q12[0, 0] * I], [Q12[0, 0] * I, 0.5 * np.diag(q11)]])
+    L = np.block([[np.diag(l11), L12[0, 0] * I], [L12[0, 0] * I, 0.5 * np.diag(l11)]])
+    return Q, L
+
+
+def scalar_R(n):
+    """The paper's R_ij = r_ij I on n joints."""
+    I = np.eye(n)
+    return [[R11[0, 0] * I, R12[0, 0] * I], [R21[0, 0] * I, R22[0, 0] * I]]
+
+
 def default_Q():
     return floor_joint_blocks(paper_Q(), Q_FLOOR)

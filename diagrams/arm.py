@@ -1,14 +1,125 @@
-"""The arm as simulated or modelled: Baxter's description with an ArmDeviation (mass scale,
-payload, perturbed links, damping), as a standalone plant or added to a world's plant."""
+"""The arm: the scenario's `arm:` slot (which arm), and the arm as simulated or modelled
+(its description with an ArmDeviation: mass scale, payload, perturbed links, damping), as
+a standalone plant or added to a world's plant.
 
-from dataclasses import dataclass
+    arm: !Baxter {}                       the project's Baxter left arm (the default)
+    arm: !Description {robot: panda}      a robot of example-robot-data ([arms] extra)
+    arm: !Urdf {file: ..., joints: [...], tool_frame: ..., home: [...]}   any URDF
+"""
+
+import math
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from baxter_nash import models
 from baxter_nash.models import generate
-from baxter_nash.diagrams.config.validators import check_bool, check_number
+from baxter_nash.diagrams.config.validators import check_bool, check_number, fail
+from baxter_nash.diagrams.config.yaml_schema import ConfigError
+
+
+@dataclass
+class Baxter:
+    """`arm: !Baxter {}`: Baxter's left arm, from the manufacturer's figures
+    (models/baxter_left_arm.toml), with the contact world's parallel gripper."""
+
+    def validate(self, prefix="arm"):
+        return self
+
+    def describe(self):
+        return models.BAXTER
+
+
+@dataclass
+class Description:
+    """`arm: !Description {robot: panda}`: a robot description of example-robot-data
+    (`pip install '.[arms]'`), as models/arms/ROBOT.toml places and weights it."""
+
+    robot: str = "panda"
+
+    def validate(self, prefix="arm"):
+        from baxter_nash.models import arms
+        if self.robot not in arms.described_robots():
+            fail(f"{prefix}.robot", self.robot,
+                 f"choose one of {', '.join(arms.described_robots())}")
+        self.describe()
+        return self
+
+    def describe(self):
+        from baxter_nash.models import arms
+        try:
+            return arms.described_arm(self.robot)
+        except models.ModelFileError as exc:
+            raise ConfigError(str(exc)) from None
+
+
+@dataclass
+class Urdf:
+    """`arm: !Urdf {...}`: any URDF. joints: the actuated joints, in order (every other
+    movable joint is fixed); tool_frame: the task's grasp frame, its z the approach;
+    home: a posture; mount_xyz/mount_rpy: where its root link is welded in the world
+    (the table is at x 0.40-1.10 m, y -0.25-0.85 m, its top at z -0.20 m); short_names:
+    for tables and figures; q11, l11, q3: the default game's per-joint weights, and
+    integral_levels NashIntegral's default design levels (absent: Baxter's medians 7, 25,
+    20 and 10); packages: {name: directory} for package:// URLs."""
+
+    file: str = ""
+    joints: list[str] = field(default_factory=list)
+    tool_frame: str = ""
+    home: list[float] = field(default_factory=list)
+    mount_xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    mount_rpy: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    short_names: typing.Optional[list[str]] = None
+    q11: typing.Optional[list[float]] = None
+    l11: typing.Optional[list[float]] = None
+    q3: typing.Optional[list[float]] = None
+    integral_levels: typing.Optional[list[int]] = None
+    packages: dict[str, str] = field(default_factory=dict)
+
+    def validate(self, prefix="arm"):
+        if not self.file or not Path(self.file).is_file():
+            fail(f"{prefix}.file", self.file, "give the path of an existing URDF file")
+        if not self.joints:
+            fail(f"{prefix}.joints", self.joints, "name the actuated joints, in order")
+        n = len(self.joints)
+        for name in ("home", "short_names", "q11", "l11", "q3", "integral_levels"):
+            value = getattr(self, name)
+            if value is not None and len(value) != n:
+                fail(f"{prefix}.{name}", value, f"give {n} values, one per joint")
+        for name in ("home", "q11", "l11", "q3", "mount_xyz", "mount_rpy"):
+            for x in getattr(self, name) or []:
+                if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                    fail(f"{prefix}.{name}", getattr(self, name), "give finite numbers")
+        for k in self.integral_levels or []:
+            if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= 24:
+                fail(f"{prefix}.integral_levels", self.integral_levels,
+                     "give whole stiffness levels from 0 to 24")
+        if len(self.mount_xyz) != 3 or len(self.mount_rpy) != 3:
+            fail(f"{prefix}.mount_xyz/mount_rpy", [self.mount_xyz, self.mount_rpy],
+                 "give three numbers each")
+        if not self.tool_frame:
+            fail(f"{prefix}.tool_frame", self.tool_frame, "name the grasp frame's link")
+        self.describe()
+        return self
+
+    def describe(self):
+        from baxter_nash.models import arms
+        try:
+            return arms.urdf_arm(
+                Path(self.file).resolve(), list(self.joints), self.tool_frame, self.home,
+                name=f"urdf-{Path(self.file).stem}", short_names=self.short_names,
+                q11=self.q11, l11=self.l11, q3=self.q3, integral_levels=self.integral_levels,
+                mount_xyz=self.mount_xyz,
+                mount_rpy=self.mount_rpy, packages=tuple(sorted(self.packages.items())))
+        except (ValueError, OSError, models.ModelFileError) as exc:
+            raise ConfigError(f"arm: {self.file}: {exc}") from None
+
+
+ARMS = (Baxter, Description, Urdf)
+Arm = typing.Union[ARMS]
 
 MASS_SCALE_RANGE = (0.01, 100.0)
 PAYLOAD_MAX_KG = 200.0
@@ -47,7 +158,7 @@ class ArmDeviation:
                      low_open=False)
         check_bool(f"{prefix}.with_gripper", self.with_gripper)
 
-    def link_changes(self, seed, stream):
+    def link_changes(self, seed, stream, arm=models.BAXTER):
         """{link: models.LinkChange} drawn at this level from (seed, stream): mass and
         inertia factors 1 + level N(0, 1) (at least 0.5), and the centre of mass moved
         by level |com| N(0, I/3) in the link frame. Empty at level 0."""
@@ -56,7 +167,7 @@ class ArmDeviation:
         rng = np.random.default_rng([seed, stream])
         level = self.link_perturbation
         changes = {}
-        for name, com in zip(models.ARM.link_names, models.ARM.link_coms):
+        for name, com in zip(arm.link_names, arm.link_coms):
             m, i = np.maximum(0.5, 1.0 + level * rng.standard_normal(2))
             offset = level * np.linalg.norm(com) * rng.standard_normal(3) / np.sqrt(3.0)
             changes[name] = models.LinkChange(float(m), float(i), tuple(offset.tolist()))
@@ -67,27 +178,31 @@ class ArmDeviation:
 TRUE_ARM_STREAM, MODEL_STREAM = 1, 2
 
 
-def add_arm(plant, model, seed, stream, lumped_gripper=None):
-    """The arm with an ArmDeviation's errors, its link perturbation drawn from (seed, stream);
-    with_gripper (or lumped_gripper, a finger half-opening) adds the gripper as one body."""
-    arm = models.add_baxter_arm(plant, mass_scale=model.mass_scale, payload_kg=model.payload_kg,
-                                link_changes=model.link_changes(seed, stream),
-                                damping_scale=model.damping_scale,
-                                payload_offset=model.payload_offset_m)
+def add_arm(plant, model, seed, stream, lumped_gripper=None, description=models.BAXTER,
+            pictures=False):
+    """The arm of `description` with an ArmDeviation's errors, its link perturbation drawn
+    from (seed, stream); with_gripper (or lumped_gripper, a finger half-opening) adds the
+    gripper as one body; pictures: drawn with the manufacturer's meshes where available."""
+    arm = models.add_arm_model(plant, description, mass_scale=model.mass_scale,
+                               payload_kg=model.payload_kg,
+                               link_changes=model.link_changes(seed, stream, description),
+                               damping_scale=model.damping_scale,
+                               payload_offset=model.payload_offset_m, pictures=pictures)
     if lumped_gripper is None and model.with_gripper:
         lumped_gripper = generate.BLOCK_SIZE / 2
     if lumped_gripper is not None:
-        models.add_gripper_mass(plant, arm, lumped_gripper)
+        models.add_gripper_mass(plant, arm, lumped_gripper, description)
     return arm
 
 
-def arm_plant(model, seed=0, stream=MODEL_STREAM, gravity=True, gripper_opening=None):
+def arm_plant(model, seed=0, stream=MODEL_STREAM, gravity=True, gripper_opening=None,
+              description=models.BAXTER):
     """A standalone, finalised arm plant with an ArmDeviation's errors (a controller's model,
     or the robot's own model of itself); gravity False switches its gravity off;
     gripper_opening: the gripper's mass as one rigid body, fingers at this half-opening
     (the contact world's arm carries its gripper)."""
     plant = MultibodyPlant(0.0)
-    arm = add_arm(plant, model, seed, stream, gripper_opening)
+    arm = add_arm(plant, model, seed, stream, gripper_opening, description)
     if not gravity:
         plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     plant.Finalize()

@@ -325,9 +325,10 @@ def cmd_solve(args):
     from baxter_nash.diagrams.stability import solve_report as sr
     from baxter_nash.diagrams.run.departures import game_departures
 
-    game, label, labels = sr.game_of_args(args)
+    arm = _arm_of(args.arm)
+    game, label, labels = sr.game_of_args(args, arm)
     report, sol = sr.solve_report(game, args.method, args.tol, args.max_iter, args.equilibria)
-    paper = not args.game and (args.preset or "paper") == "paper"
+    paper = not args.game and arm.is_baxter and (args.preset or "paper") == "paper"
     deps = game_departures(Nash(preset="paper"), game, sol) if paper else ()
     print(sr.to_json(dict(report, departures=list(deps))) if args.json
           else sr.format_solve(report, label, labels, deps))
@@ -425,7 +426,7 @@ def cmd_identify(args):
     from baxter_nash.diagrams.identification.log import read_log
     from baxter_nash.diagrams.run.output_dir import StagedOutput
 
-    log = read_log(args.log, models.ARM.joint_names)
+    log = read_log(args.log, models.BAXTER.joint_names)
     out = _default_out(args.out, f"{_config_name(args.log)}-identified")
     with StagedOutput(out, args.overwrite) as staged:
         print(f"baxter-nash identify: {log.t.size} samples at {1.0 / log.period_s:g} Hz",
@@ -434,7 +435,7 @@ def cmd_identify(args):
         (staged.stage / "identification.json").write_text(json.dumps(report, indent=1) + "\n")
         (staged.stage / "identified.yaml").write_text(hardware_yaml(hardware, args.log))
         staged.commit()
-    print(format_identification(report, models.ARM.short_names))
+    print(format_identification(report, models.BAXTER.short_names))
     print(f"wrote {staged.target}: identified.yaml (run --config it), identification.json")
     return EXIT_OK
 
@@ -516,21 +517,38 @@ def cmd_schema(args):
     return EXIT_OK
 
 
+def _arm_of(name):
+    """The ArmDescription of --arm: baxter, or a robot of !Description."""
+    from baxter_nash import models
+    from baxter_nash.diagrams.arm import Description
+    if name in (None, "baxter"):
+        return models.BAXTER
+    return Description(robot=name).validate("--arm").describe()
+
+
+def _add_arm_option(p):
+    from baxter_nash.models.arms import described_robots
+    p.add_argument("--arm", choices=("baxter",) + described_robots(), default="baxter",
+                   help="the arm (default baxter; the others need the [arms] extra)")
+
+
 def cmd_info(args):
     from pydrake.multibody.plant import MultibodyPlant
     from baxter_nash import models
 
+    description = _arm_of(args.arm)
     plant = MultibodyPlant(0.0)
-    arm = models.add_baxter_arm(plant)
+    arm = models.add_arm_model(plant, description)
     plant.Finalize()
-    lim = models.arm_limits(plant, arm)
-    print(f"Baxter left arm: {plant.num_positions()} joints, {plant.num_actuators()} actuators")
+    lim = models.arm_limits(plant, arm, description)
+    print(f"{description.name} arm: {plant.num_positions()} joints, "
+          f"{plant.num_actuators()} actuators")
     print(f"{'joint':>6} {'name':>8} {'lower':>9} {'upper':>9} {'v max':>7} {'effort':>7} "
           f"{'damping':>9}")
     print(f"{'':>6} {'':>8} {'[rad]':>9} {'[rad]':>9} {'[rad/s]':>7} {'[N m]':>7} "
           f"{'[N m s]':>9}")
-    for k, name in enumerate(models.ARM.joint_names):
-        print(f"{models.ARM.short_names[k]:>6} {name:>8} {lim['lower'][k]:>9.4f} "
+    for k, name in enumerate(description.joint_names):
+        print(f"{description.short_names[k]:>6} {name:>8} {lim['lower'][k]:>9.4f} "
               f"{lim['upper'][k]:>9.4f} {lim['velocity'][k]:>7.2f} {lim['effort'][k]:>7.1f} "
               f"{lim['damping'][k]:>9.2f}")
     ctx = plant.CreateDefaultContext()
@@ -603,7 +621,8 @@ def _add_stability(sub):
 def _add_solve(sub):
     p = sub.add_parser("solve", help="the Nash gains, value matrices, eigenvalues and "
                                      "certificate of a game")
-    p.add_argument("--preset", choices=["paper", "default"], help="a preset game (default paper)")
+    p.add_argument("--preset", choices=["paper", "default"],
+                   help="a preset game (default: paper on Baxter, default on other arms)")
     p.add_argument("--players", dest="n_players", type=int, metavar="N",
                    help="players of the preset: 2, or 3 (default preset)")
     p.add_argument("--game", help="game file (YAML: A, B, Q, R, allow_indefinite)")
@@ -613,6 +632,7 @@ def _add_solve(sub):
     p.add_argument("--max-iter", type=int, help="iteration limit of the method")
     p.add_argument("--equilibria", action="store_true", help="also list every equilibrium found")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    _add_arm_option(p)
     p.set_defaults(func=cmd_solve)
 
 
@@ -670,6 +690,7 @@ def build_parser():
                 _add_realtime):
         add(sub)
     p = sub.add_parser("info", help="summary of the arm model")
+    _add_arm_option(p)
     p.set_defaults(func=cmd_info)
     p = sub.add_parser("excite", help="an excitation trajectory for identification, run "
                                       "on the scenario's arm and logged as a robot would")

@@ -2,6 +2,7 @@
 Drake's yaml_load_typed, with text overrides applied over the file (as Drake's
 hardware_sim does).
 
+    arm:               !Baxter {} | !Description {robot: panda} | !Urdf {...}  (the arm slot)
     controller:        !Nash | !InverseDynamicsPD | ...   (the controller slot)
     world:             !Welded {} | !Contact {grasp: ...}  (the world slot)
     hardware:          between controller and plant (every effect off: the ideal arm)
@@ -18,8 +19,7 @@ from dataclasses import dataclass, field
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
-from baxter_nash import models
-from baxter_nash.diagrams.arm import ArmDeviation
+from baxter_nash.diagrams.arm import ARMS, Arm, ArmDeviation, Baxter
 from baxter_nash.diagrams.config.validators import check_integer, check_number
 from baxter_nash.diagrams.config.yaml_schema import ConfigError, dump_typed, load_typed, read_text
 from baxter_nash.diagrams.controllers import CONTROLLERS, Controller, Nash
@@ -47,6 +47,7 @@ SEED_MAX = 2**64 - 1          # Drake's RandomGenerator takes 64-bit seeds
 class Scenario:
     """The pick-and-place run. See README and scenarios/example.yaml for every field."""
 
+    arm: Arm = field(default_factory=Baxter)
     controller: Controller = field(default_factory=Nash)
     world: World = field(default_factory=Welded)
     hardware: Hardware = field(default_factory=Hardware)
@@ -62,17 +63,28 @@ class Scenario:
     robot_interface: RobotInterface = field(default_factory=RobotInterface)
 
     @property
+    def arm_description(self):
+        """The arm slot's models.ArmDescription."""
+        return self.arm.describe()
+
+    @property
     def n_joints(self):
         """The arm's number of joints, from its description."""
-        return models.ARM.n_joints
+        return self.arm_description.n_joints
 
     def validate(self):
         """Raise ConfigError naming the first bad field; returns self."""
+        if not isinstance(self.arm, ARMS):
+            raise ConfigError(f"arm: {self.arm!r} is not an arm; choose "
+                              + ", ".join(f"!{a.__name__}" for a in ARMS))
+        self.arm.validate("arm")
         if not isinstance(self.controller, CONTROLLERS) and not hasattr(self.controller,
                                                                          "add_to"):
             raise ConfigError(f"controller: {self.controller!r} is not a controller; choose "
                               + ", ".join(f"!{c.__name__}" for c in CONTROLLERS))
         self.controller.validate("controller", self.n_joints)
+        if hasattr(self.controller, "validate_arm"):
+            self.controller.validate_arm("controller", self.arm_description)
         self.hardware.validate("hardware", self.n_joints)
         self._validate_rates()
         if not isinstance(self.world, WORLDS) and not hasattr(self.world, "add_to"):
@@ -183,11 +195,12 @@ def dump_scenario(scenario):
 def schema_reference():
     """Every field of a scenario with its default, as YAML (what `baxter-nash schema`
     prints): the defaults, then each choice of the controller and world slots with its
-    own fields. Each class's docstring (and the README) says what a field means."""
+    own fields (the arm slot's too). Each class's docstring (and the README) says what a
+    field means."""
     lines = ["# Every field of a scenario, at its default (baxter-nash schema).",
              "# Load any subset: absent fields keep these values.", "",
              dump_scenario(Scenario()).rstrip(), ""]
-    for slot, kinds in (("controller", CONTROLLERS), ("world", WORLDS)):
+    for slot, kinds in (("arm", ARMS), ("controller", CONTROLLERS), ("world", WORLDS)):
         lines.append(f"# The {slot} slot's choices, each at its defaults:")
         for kind in kinds:
             text = dump_typed(dataclasses.replace(Scenario(), **{slot: kind()}))

@@ -26,16 +26,26 @@ class ModelFileError(RuntimeError):
 
 @dataclass(frozen=True)
 class ArmDescription:
-    """What the rest of the project needs to know about an arm model, in one place."""
+    """What the rest of the project needs to know about an arm model, in one place: the
+    only holder of joint counts, joint names and per-joint choices."""
 
-    url: str                 # package:// URL of the URDF
+    name: str                # "baxter", "panda", ... (what the scenario's arm slot names)
+    url: str                 # package:// or file:// URL of the URDF
     joint_names: tuple       # the model's joint names, in order
-    short_names: tuple       # the paper's names of the same joints
+    short_names: tuple       # short names of the same joints (the paper's for Baxter)
     home_q: tuple            # a relaxed posture, rad
-    gripper_frame: str       # tool centre point, the task's targets
+    gripper_frame: str       # tool centre point, the task's targets (its z the approach)
     instance_name: str       # the model instance the URDF adds
     link_names: tuple        # the links that carry mass
     link_coms: tuple         # their centres of mass in the link frames, m
+    q11: tuple               # the default game's per-joint weights (games.arm_game)
+    l11: tuple
+    q3: tuple                # the third player's per-joint weights
+    integral_levels: tuple   # NashIntegral's default design: stiffness levels per joint
+    root_link: str = ""      # welded to the world at `mount` ("": the URDF welds itself)
+    mount: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))    # xyz (m), rpy (rad)
+    contact_gripper: bool = False   # the contact world's parallel gripper fits its flange
+    packages: tuple = ()     # (name, directory) pairs the URDF's package:// URLs need
 
     @property
     def n_joints(self):
@@ -45,22 +55,34 @@ class ArmDescription:
     def home(self):
         return np.array(self.home_q)
 
+    @property
+    def is_baxter(self):
+        return self.name == "baxter"
+
+
+def _joint_column(table, key):
+    return tuple(float(j[key]) for j in table["joint"])
+
 
 def _baxter_left_arm():
     with open(MODELS_DIR / "baxter_left_arm.toml", "rb") as f:
         table = tomllib.load(f)
     return ArmDescription(
-        url=f"package://{PACKAGE_NAME}/baxter_left_arm.urdf",
+        name="baxter", url=f"package://{PACKAGE_NAME}/baxter_left_arm.urdf",
         joint_names=tuple(j["urdf_name"] for j in table["joint"]),
         short_names=tuple(j["name"] for j in table["joint"]),
-        # Baxter's usual "neutral" arm pose, above the table.
-        home_q=(0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0),
+        home_q=_joint_column(table, "home"),
         gripper_frame="left_gripper", instance_name="baxter_left_arm",
         link_names=tuple(link["name"] for link in table["link"]),
-        link_coms=tuple(tuple(link["com"]) for link in table["link"]))
+        link_coms=tuple(tuple(link["com"]) for link in table["link"]),
+        q11=_joint_column(table, "q11"), l11=_joint_column(table, "l11"),
+        q3=_joint_column(table, "q3"),
+        integral_levels=tuple(int(j["integral_level"]) for j in table["joint"]),
+        contact_gripper=True)
 
 
 ARM = _baxter_left_arm()
+BAXTER = ARM
 
 
 @dataclass(frozen=True)
@@ -121,15 +143,16 @@ def _parser(plant):
     return parser
 
 
-def add_baxter_arm(plant, mass_scale=1.0, payload_kg=0.0, link_changes=None, arm=ARM,
-                   damping_scale=1.0, payload_offset=0.0):
-    """Add the left arm (welded to the world at its mount) to `plant`; its model instance.
+def add_arm_model(plant, arm=ARM, mass_scale=1.0, payload_kg=0.0, link_changes=None,
+                  damping_scale=1.0, payload_offset=0.0, pictures=False):
+    """Add `arm` (welded to the world at its mount) to `plant`; its model instance.
 
     mass_scale multiplies every link's mass and inertia (a deliberately wrong model);
     link_changes ({link name: LinkChange}) perturbs single links; payload_kg welds a
     solid sphere of that mass (radius 3 cm) at the gripper point, or payload_offset
     beyond it along the gripper frame's z; damping_scale multiplies the joints' damping
-    (the URDF's 0.7 N m s/rad, "toy numbers").
+    (Baxter's URDF's 0.7 N m s/rad, "toy numbers"). pictures: Baxter drawn with Rethink's
+    meshes where the [arms] extra has them (models.baxter_meshes; the same model otherwise).
     """
     if not (np.isfinite(mass_scale) and mass_scale > 0):
         raise ValueError(f"mass_scale: must be a positive number, got {mass_scale}")
@@ -140,6 +163,9 @@ def add_baxter_arm(plant, mass_scale=1.0, payload_kg=0.0, link_changes=None, arm
         raise ValueError(f"link_changes: unknown links {sorted(unknown)}; the arm's links are "
                          f"{', '.join(arm.link_names)}")
     path = model_file(arm.url)
+    if pictures and arm.is_baxter:
+        from baxter_nash.models import baxter_meshes
+        path = baxter_meshes.picture_urdf() or path
     tree = _checked(path, "arm")
     parser = _parser(plant)
     try:
@@ -147,14 +173,25 @@ def add_baxter_arm(plant, mass_scale=1.0, payload_kg=0.0, link_changes=None, arm
             text = changed_inertia_urdf(tree, mass_scale, link_changes, damping_scale)
             instances = parser.AddModelsFromString(text, "urdf")
         else:
-            instances = parser.AddModels(url=arm.url)
+            instances = parser.AddModels(str(path))
     except RuntimeError as exc:
         raise ModelFileError(f"arm model file {path} could not be loaded: "
                              f"{str(exc).splitlines()[0]}") from None
     instance = instances[0]
+    weld_at_mount(plant, instance, arm)
     if payload_kg:
         add_payload(plant, instance, payload_kg, arm.gripper_frame, offset=payload_offset)
     return instance
+
+
+def weld_at_mount(plant, instance, arm):
+    """Weld the arm's root link to the world at its mount (when its URDF does not)."""
+    if not arm.root_link:
+        return
+    from pydrake.math import RigidTransform, RollPitchYaw
+    xyz, rpy = arm.mount
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(arm.root_link, instance),
+                     RigidTransform(RollPitchYaw(rpy), xyz))
 
 
 def add_payload(plant, instance, mass, frame_name=ARM.gripper_frame, radius=0.03, offset=0.0):
@@ -183,7 +220,7 @@ def add_pick_and_place_scene(plant, url=SCENE_URL):
                              f"{str(exc).splitlines()[0]}") from None
 
 
-def add_arm_and_scene(builder, mass_scale=1.0, payload_kg=0.0, time_step=0.0):
+def add_arm_and_scene(builder, mass_scale=1.0, payload_kg=0.0, time_step=0.0, arm=ARM):
     """A finalised MultibodyPlant (with its SceneGraph) of the arm and the scene in `builder`.
 
     Returns (plant, scene_graph, arm_instance, scene_instance).
@@ -191,7 +228,7 @@ def add_arm_and_scene(builder, mass_scale=1.0, payload_kg=0.0, time_step=0.0):
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
-    arm = add_baxter_arm(plant, mass_scale=mass_scale, payload_kg=payload_kg)
+    arm = add_arm_model(plant, arm, mass_scale=mass_scale, payload_kg=payload_kg)
     scene = add_pick_and_place_scene(plant)
     plant.Finalize()
     return plant, scene_graph, arm, scene

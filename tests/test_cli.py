@@ -88,7 +88,7 @@ def test_unknown_preset(capsys):
     ("controller: !Nash {preset: bogus}\n", ["controller.preset: 'bogus' is invalid"]),
     ("duration: -2.0\n", ["duration: -2.0 is invalid"]),
     ("plant:\n  mass_scale: -1.0\n", ["plant.mass_scale"]),
-    ("preset: paper\n", ["preset: unknown field of Scenario", "known fields: controller"]),
+    ("preset: paper\n", ["preset: unknown field of Scenario", "known fields: arm, controller"]),
     ("controller:\n  mass_scale: 1.1\n", ["controller.mass_scale: unknown field of Nash"]),
     ("controller: !Bogus {}\n", ["controller", "!Bogus", "!Nash"]),
 ])

@@ -9,6 +9,7 @@ from scipy.optimize import brentq
 from pydrake.systems.controllers import LinearQuadraticRegulator
 
 from baxter_nash import analysis as an
+from baxter_nash import models
 from baxter_nash.analysis import games
 
 
@@ -154,7 +155,7 @@ def test_zero_sum_game_against_hamiltonian():
 
 
 def test_three_players_best_responses_against_drake_lqr():
-    g = games.three_player_game()
+    g = games.three_player_game(models.BAXTER.q3)
     sol = an.solve_nash_care(g)
     assert sol.residual <= 1e-12 and sol.spectral_abscissa < 0
     for i in range(3):

@@ -108,9 +108,10 @@ def test_the_default_nash_integral_is_the_design_of_the_default_box(config, corn
     game = config.design.game
     design, rows = bd.search_shape(game.lq_game(), game.alpha, corners, goals, loop,
                                    bd.DEFAULT_SHAPE)
-    assert rows[-1]["levels"] == list(bd.DEFAULT_LEVELS)
-    np.testing.assert_allclose(design.r_scale, bd.DEFAULT_R_SCALE, rtol=1e-12)
-    np.testing.assert_allclose(design.integral_weight, bd.DEFAULT_INTEGRAL_WEIGHT, rtol=1e-12)
+    assert rows[-1]["levels"] == list(models.BAXTER.integral_levels)
+    r_scale, integral_weight = bd.design_of_levels(models.BAXTER.integral_levels)
+    np.testing.assert_allclose(design.r_scale, r_scale, rtol=1e-12)
+    np.testing.assert_allclose(design.integral_weight, integral_weight, rtol=1e-12)
     latency = design.largest_stable_command_latency_s
     measured("default design: linear model's largest stable command latency (s)", latency)
     assert design.meets and latency >= 2 * config.design.twin.command_latency_s
@@ -187,8 +188,8 @@ def test_a_bad_box_is_refused_naming_its_field(tmp_path, capsys, text, match):
 
 def test_the_written_controller_section_is_what_run_reads():
     """design's controller.yaml, given to run as an override, is the designed controller."""
-    designed = NashIntegral(r_scale=list(bd.DEFAULT_R_SCALE),
-                            integral_weight=list(bd.DEFAULT_INTEGRAL_WEIGHT))
+    r_scale, integral_weight = bd.design_of_levels(models.BAXTER.integral_levels)
+    designed = NashIntegral(r_scale=list(r_scale), integral_weight=list(integral_weight))
     scenario = apply_overrides(Scenario(), [ds.controller_yaml(designed)])
     assert scenario.controller == designed
     np.testing.assert_array_equal(sum(scenario.controller.solve()[1].K),

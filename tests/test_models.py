@@ -20,7 +20,7 @@ G = 9.81
 @pytest.fixture(scope="module")
 def arm_plant():
     plant = MultibodyPlant(0.0)
-    arm = models.add_baxter_arm(plant)
+    arm = models.add_arm_model(plant)
     plant.Finalize()
     return plant, arm
 
@@ -155,15 +155,15 @@ def from_file(path):
 def test_missing_model_file_names_it(tmp_path):
     missing = tmp_path / "nope.urdf"
     with pytest.raises(models.ModelFileError, match="nope.urdf"):
-        models.add_baxter_arm(MultibodyPlant(0.0), arm=from_file(missing))
+        models.add_arm_model(MultibodyPlant(0.0), arm=from_file(missing))
 
 
 def test_corrupt_model_file_names_it(tmp_path):
     bad = tmp_path / "broken_arm.urdf"
     bad.write_text((models.MODELS_DIR / "baxter_left_arm.urdf").read_text()[:900])
     with pytest.raises(models.ModelFileError, match="broken_arm.urdf.*corrupt"):
-        models.add_baxter_arm(MultibodyPlant(0.0), arm=from_file(bad))
+        models.add_arm_model(MultibodyPlant(0.0), arm=from_file(bad))
     wrong = tmp_path / "not_a_robot.urdf"
     wrong.write_text("<robot name='x'><link name='a'/><joint name='j' type='bogus'/></robot>")
     with pytest.raises(models.ModelFileError, match="not_a_robot.urdf"):
-        models.add_baxter_arm(MultibodyPlant(0.0), arm=from_file(wrong))
+        models.add_arm_model(MultibodyPlant(0.0), arm=from_file(wrong))

@@ -63,7 +63,7 @@ def test_default_game_is_psd_and_nearest_per_joint():
 
 def test_alpha_is_the_one_the_analysis_chooses():
     plant = MultibodyPlant(0.0)
-    arm = models.add_baxter_arm(plant)
+    arm = models.add_arm_model(plant)
     plant.Finalize()
     budget = acceleration_budget(plant, arm, share=0.25)
     choice = choose_alpha(games.default_game, 0.05, budget)

@@ -8,7 +8,7 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from baxter_nash import diagrams
+from baxter_nash import diagrams, models
 from baxter_nash.diagrams.loop import replay
 from baxter_nash.diagrams.loop.task import block_pose
 from baxter_nash.models import generate as scene
@@ -41,7 +41,7 @@ def test_replay_is_self_contained_and_small(replay_run):
     names = [s.get_name() for s in drawing.GetSystems()]
     assert "logged_q_des" in names and "ghost_pose" in names and "scene_graph" in names
     assert replay.GHOST_COLOR.a() < 1.0
-    urdf = replay._ghost_urdf()
+    urdf = replay._ghost_urdf(models.BAXTER)
     assert "<material" not in urdf and "torso_visual" not in urdf and "<collision" not in urdf
     assert urdf.count("<visual") >= 10
 

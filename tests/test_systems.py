@@ -16,7 +16,7 @@ RNG = np.random.default_rng(11)
 
 def arm():
     plant = MultibodyPlant(0.0)
-    instance = models.add_baxter_arm(plant)
+    instance = models.add_arm_model(plant)
     plant.Finalize()
     return plant, instance
 

@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from baxter_nash import models
 from baxter_nash.diagrams import cli
 from baxter_nash.diagrams.run import output_dir as od
 from processes import sigint_default
@@ -526,7 +527,7 @@ def test_ecdfs_start_at_zero_and_legends_cover_no_curve(tmp_path):
     y = ax.lines[0].get_ydata()
     assert y[0] == 0.0 and y[-1] == 1.0
     plt.close(fig)
-    fig, axes = _joint_panels("t", "y")
+    fig, axes = _joint_panels("t", "y", models.BAXTER.short_names)
     for a in axes:
         a.plot([0, 1], [0, 1], label="run")
     joint_legend(fig, axes)

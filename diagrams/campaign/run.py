@@ -97,7 +97,7 @@ def _plans(runs):
     from baxter_nash.diagrams.loop.closed_loop import plan_inputs
     from baxter_nash.diagrams.loop.task import plan_arrays, plan_pick_and_place
     return {key: plan_arrays(plan_pick_and_place(*key))
-            for key in sorted({plan_inputs(r.scenario) for r in runs})}
+            for key in sorted({plan_inputs(r.scenario) for r in runs}, key=repr)}
 
 
 def check_cluster_options(workers, scheduler):

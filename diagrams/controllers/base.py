@@ -40,6 +40,8 @@ class ControllerInputs:
       which the hardware holds its command.
     measurement_age: how old (s) the measured state is at a control tick.
     command_latency: how long (s) after a tick its command acts.
+    arm: the arm's models.ArmDescription (its joints, home posture and the games'
+      per-joint weights).
     """
 
     state: OutputPort
@@ -58,6 +60,7 @@ class ControllerInputs:
     command_latency: float
     initial_state: np.ndarray
     duration: float
+    arm: typing.Any = None
 
     @property
     def n(self):

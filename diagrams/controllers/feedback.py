@@ -136,9 +136,11 @@ class GameController:
     """What the game controllers share: their linear design is that of their solved game
     (`self.solve(duration)`), whatever the model."""
 
-    def design(self, model, duration=None):
-        """e' = A e + B_1 w, w = -sum_i K_i(0) e of the solved game (model-free)."""
-        return game_design(*self.solve(duration))
+    def design(self, model, duration=None, arm=None):
+        """e' = A e + B_1 w, w = -sum_i K_i(0) e of the solved game on `arm` (Baxter by
+        default; model-free otherwise)."""
+        from baxter_nash import models
+        return game_design(*self.solve(duration, arm or models.BAXTER))
 
 
 def game_outputs(inputs, torque, e_port, players, setup):

@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.primitives import Demultiplexer
 
+from baxter_nash import models
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.controllers.base import ControllerOutputs, pd_design
 from baxter_nash.diagrams.controllers.nash import Nash, validate_borrowed_game
@@ -42,13 +43,18 @@ class InverseDynamicsPD:
         check_gains(f"{prefix}.kd", self.kd, n_joints)
         return self
 
-    def gains(self, duration):
+    def validate_arm(self, prefix, arm):
         if self.matched is not None:
-            return self.matched.equivalent_pd(duration)
+            self.matched.validate_arm(f"{prefix}.matched", arm)
+        return self
+
+    def gains(self, duration, arm=models.BAXTER):
+        if self.matched is not None:
+            return self.matched.equivalent_pd(duration, arm)
         return np.asarray(self.kp, dtype=float), np.asarray(self.kd, dtype=float)
 
     def add_to(self, builder, inputs):
-        kp, kd = self.gains(inputs.duration)
+        kp, kd = self.gains(inputs.duration, inputs.arm)
         n = inputs.n
         idc = builder.AddNamedSystem("inverse_dynamics_controller", InverseDynamicsController(
             inputs.model, kp=kp, ki=np.zeros(n), kd=kd, has_reference_acceleration=True))
@@ -59,11 +65,11 @@ class InverseDynamicsPD:
         builder.Connect(inputs.state, idc.get_input_port_estimated_state())
         return ControllerOutputs(torque=idc.get_output_port_control(),
                                  includes_gravity=not inputs.gravity_by_hardware,
-                                 design=self.design(inputs.model, inputs.duration))
+                                 design=self.design(inputs.model, inputs.duration, inputs.arm))
 
-    def design(self, model, duration):
+    def design(self, model, duration, arm=models.BAXTER):
         """e1'' = -(kp e1 + kd e1'): the computed-torque PD's design (model-free)."""
-        return pd_design(*self.gains(duration))
+        return pd_design(*self.gains(duration, arm))
 
     def label(self):
         return f"InverseDynamicsPD ({'matched' if self.matched else 'given'})"

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from baxter_nash import analysis as an
+from baxter_nash import models
 from baxter_nash.analysis import games, paper
 
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
@@ -92,7 +93,9 @@ _SOLVED = SolvedGames()
 class Nash(GameController):
     """The paper's feedback Nash law: u_i = -K_i e, tau = M (qdd_des - sum u_i) + C q' + g.
 
-    preset: "paper" (verbatim weights, indefinite Q) or "default" (PSD Q); weights:
+    preset: "paper" (verbatim weights, indefinite Q; Baxter's only) or "default" (PSD Q,
+    on the arm's per-joint weights); unset: "paper" on Baxter, "default" on any other
+    arm (the arm's own default weights); weights:
     custom two-player weights replacing the preset's; n_players: 2, or 3 with the
     default preset; horizon: "infinite" (constant K_i, coupled AREs) or "finite" (K_i(t)
     from the coupled DREs over the run); alpha: alpha = this times I (eq. (3));
@@ -102,7 +105,7 @@ class Nash(GameController):
     loop delay, from the commands in flight (systems.StatePredictor).
     """
 
-    preset: str = "paper"
+    preset: typing.Optional[str] = None
     weights: typing.Optional[GameWeights] = None
     n_players: int = 2
     horizon: str = "infinite"
@@ -112,7 +115,7 @@ class Nash(GameController):
     latency_compensation: bool = False
 
     def validate(self, prefix, n_joints):
-        if self.preset not in games.PRESETS:
+        if self.preset is not None and self.preset not in games.PRESETS:
             fail(f"{prefix}.preset", self.preset, f"choose one of {', '.join(games.PRESETS)}")
         check_number(f"{prefix}.alpha", self.alpha, 0.0, ALPHA_MAX)
         check_number(f"{prefix}.n_players", self.n_players, 0, integer=True)
@@ -121,7 +124,7 @@ class Nash(GameController):
         if self.weights is None and self.n_players not in (2, 3):
             fail(f"{prefix}.n_players", self.n_players, "the presets have 2 players, or 3 "
                   "with preset 'default'")
-        if self.weights is None and self.n_players == 3 and self.preset != "default":
+        if self.weights is None and self.n_players == 3 and self.preset == "paper":
             fail(f"{prefix}.n_players", self.n_players,
                   "3 players exist only for preset 'default'")
         if self.horizon not in ("infinite", "finite"):
@@ -132,10 +135,31 @@ class Nash(GameController):
             self.weights.validate(f"{prefix}.weights", n_joints)
         return self
 
-    def lq_game(self, prefix="controller"):
-        """The LQGame of these settings (weights in the config's names on error)."""
+    def preset_for(self, arm):
+        """The preset this controller plays on `arm` (see the class docstring)."""
+        return self.preset or ("paper" if arm.is_baxter else "default")
+
+    def validate_arm(self, prefix, arm):
+        """ConfigError when the settings do not fit `arm` (the paper's preset is Baxter's;
+        3 players need the default preset)."""
+        if self.weights is not None:
+            return self
+        preset = self.preset_for(arm)
+        if preset == "paper" and not arm.is_baxter:
+            fail(f"{prefix}.preset", preset, f"the paper's weights are Baxter's seven "
+                 f"joints'; on {arm.name} write preset: default (its own weights) or give "
+                 "weights")
+        if self.n_players == 3 and preset != "default":
+            fail(f"{prefix}.n_players", self.n_players, "3 players exist only for preset "
+                 "'default'")
+        return self
+
+    def lq_game(self, prefix="controller", arm=models.BAXTER):
+        """The LQGame of these settings on `arm` (weights in the config's names on error)."""
         if self.weights is None:
-            return games.preset_game(self.preset, self.alpha, self.n_players)
+            self.validate_arm(prefix, arm)
+            return games.preset_game(self.preset_for(arm), self.alpha, self.n_players,
+                                     arm.q11, arm.l11, arm.q3)
         Q, L, R = self.weights.matrices()
         try:
             return games.game_from_weights([Q, L], R, self.alpha,
@@ -143,23 +167,25 @@ class Nash(GameController):
         except an.GameSpecError as exc:
             raise ConfigError(weights_message(str(exc), f"{prefix}.weights")) from None
 
-    def solve(self, duration):
-        """(LQ game, solution): constant gains, or the DRE's K_i(t) over [0, duration].
+    def solve(self, duration, arm=models.BAXTER):
+        """(LQ game, solution) on `arm`: constant gains, or the DRE's K_i(t) over
+        [0, duration].
 
         Cached by the settings (bounded), so that rebuilding a loop does not solve again.
         """
         finite = self.horizon == "finite"
 
         def solve():
-            game = self.lq_game()
+            game = self.lq_game(arm=arm)
             if finite:
                 return game, an.solve_nash_dre(game, duration)
             return game, an.solve_nash_care(game, tol=self.tolerance,
                                             max_iter=self.max_iterations)
-        return _SOLVED.get((repr(self), float(duration) if finite else None), solve)
+        key = (repr(self), arm.url, float(duration) if finite else None)
+        return _SOLVED.get(key, solve)
 
     def add_to(self, builder, inputs):
-        game, solution = self.solve(inputs.duration)
+        game, solution = self.solve(inputs.duration, inputs.arm)
         return add_game_controller(builder, inputs, game, solution, self.alpha,
                                    self.latency_compensation)
 
@@ -167,13 +193,13 @@ class Nash(GameController):
         """"Nash" for the paper's game, else the preset or "custom weights" beside it."""
         if self.weights is not None:
             return "Nash (custom weights)"
-        return "Nash" if self.preset == "paper" else f"Nash ({self.preset})"
+        return "Nash" if self.preset in (None, "paper") else f"Nash ({self.preset})"
 
-    def equivalent_pd(self, duration=None):
+    def equivalent_pd(self, duration=None, arm=models.BAXTER):
         """Per-joint (kp, kd) of the summed gains: kp = K_a + K_b alpha, kd = K_b with
         sum_i K_i = [K_a, K_b] (the PD that tracks identically); ConfigError when the
         gains couple joints."""
-        _, sol = self.solve(duration or 1.0)
+        _, sol = self.solve(duration or 1.0, arm)
         if sol.time_varying:
             raise ConfigError("controller.matched.horizon: 'finite' has no constant "
                               "equivalent PD; use 'infinite'")

@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 from baxter_nash import analysis as an
+from baxter_nash import models
 from baxter_nash.analysis import box_design, games
 from baxter_nash.systems import ErrorIntegrator
 
@@ -63,31 +64,35 @@ class NashIntegral(GameController):
                               "for the default box's design")
         return self
 
-    def weights(self, n):
-        """(per player, the n per-joint integral weights; per-joint r_scale), the default
-        box's design where not given."""
-        scale = np.broadcast_to(np.asarray(self.r_scale or box_design.DEFAULT_R_SCALE,
-                                           dtype=float), (n,))
-        w = np.broadcast_to(np.asarray(self.integral_weight
-                                       or box_design.DEFAULT_INTEGRAL_WEIGHT, dtype=float), (n,))
+    def weights(self, arm):
+        """(per player, the per-joint integral weights; per-joint r_scale) on `arm`, the
+        arm's default box design (its description's integral levels) where not given."""
+        n = arm.n_joints
+        default_scale, default_w = box_design.design_of_levels(arm.integral_levels)
+        scale = np.broadcast_to(np.asarray(self.r_scale or default_scale, dtype=float), (n,))
+        w = np.broadcast_to(np.asarray(self.integral_weight or default_w, dtype=float), (n,))
         return [w] + [0.5 * w] * (self.game.n_players - 1), scale
 
-    def solve(self, duration=None):
-        """(LQ game, solution) of the integral-augmented game (cached, bounded)."""
+    def validate_arm(self, prefix, arm):
+        self.game.validate_arm(f"{prefix}.game", arm)
+        return self
+
+    def solve(self, duration=None, arm=models.BAXTER):
+        """(LQ game, solution) of the integral-augmented game on `arm` (cached, bounded)."""
         def solve():
-            base = self.game.lq_game(prefix="controller.game")
-            weights, scale = self.weights(base.n // 2)
+            base = self.game.lq_game(prefix="controller.game", arm=arm)
+            weights, scale = self.weights(arm)
             game = games.integral_game(base, weights, self.game.alpha, r_scale=scale)
             return game, an.solve_nash_care(game, tol=self.game.tolerance,
                                             max_iter=self.game.max_iterations)
-        return _SOLVED.get((repr(self.game), repr(self.r_scale), repr(self.integral_weight)),
-                           solve)
+        return _SOLVED.get((repr(self.game), repr(self.r_scale), repr(self.integral_weight),
+                            arm.url), solve)
 
     def label(self):
         return "NashIntegral"
 
     def add_to(self, builder, inputs):
-        game, solution = self.solve()
+        game, solution = self.solve(arm=inputs.arm)
         n = inputs.n
         error = add_tracking_error(builder, inputs, self.game.alpha * np.eye(n))
         integrator = builder.AddNamedSystem("error_integral", ErrorIntegrator(

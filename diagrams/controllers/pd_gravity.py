@@ -56,19 +56,24 @@ class PDGravity:
                               "Rethink's gains are Baxter's seven; use matched or given")
         return self
 
-    def joint_gains(self, model, duration=24.0):
+    def validate_arm(self, prefix, arm):
+        if self.gains == "matched":
+            self.matched.validate_arm(f"{prefix}.matched", arm)
+        return self
+
+    def joint_gains(self, model, duration=24.0, arm=models.BAXTER):
         """(kp, kd) in N m / rad and N m s / rad."""
         if self.gains == "rethink":
             return np.array(RETHINK_STIFFNESS), np.array(RETHINK_DAMPING)
         if self.gains == "given":
             return np.asarray(self.kp, dtype=float), np.asarray(self.kd, dtype=float)
-        kp, kd = self.matched.equivalent_pd(duration)
-        m = np.diag(_mass_matrix(model))
+        kp, kd = self.matched.equivalent_pd(duration, arm)
+        m = np.diag(_mass_matrix(model, arm))
         return m * kp, m * kd
 
     def add_to(self, builder, inputs):
         n = inputs.n
-        kp, kd = self.joint_gains(inputs.model_with_gravity, inputs.duration)
+        kp, kd = self.joint_gains(inputs.model_with_gravity, inputs.duration, inputs.arm)
         pid = builder.AddNamedSystem("joint_springs", PidController(kp, np.zeros(n), kd))
         split = builder.AddNamedSystem("desired_state", Demultiplexer([2 * n, n]))
         builder.Connect(inputs.desired, split.get_input_port())
@@ -79,24 +84,25 @@ class PDGravity:
             torque = add_plus_gravity(builder, inputs.model, inputs.state, torque,
                                       "gravity_compensation", "springs_and_gravity")
         return ControllerOutputs(torque=torque, includes_gravity=not inputs.gravity_by_hardware,
-                                 design=self.design(inputs.model_with_gravity, inputs.duration))
+                                 design=self.design(inputs.model_with_gravity, inputs.duration,
+                                                    inputs.arm))
 
-    def design(self, model, duration):
+    def design(self, model, duration, arm=models.BAXTER):
         """e1'' = -M^-1 (kp e1 + (kd + D) e1'), M at the home posture, D the joints' own
         damping, on the controller's model plant (with gravity)."""
-        kp, kd = self.joint_gains(model, duration)
-        damping = models.arm_limits(model, _arm_instance(model))["damping"]
-        return pd_design(kp, kd, _mass_matrix(model), damping)
+        kp, kd = self.joint_gains(model, duration, arm)
+        damping = models.arm_limits(model, _arm_instance(model, arm), arm)["damping"]
+        return pd_design(kp, kd, _mass_matrix(model, arm), damping)
 
     def label(self):
         return f"PDGravity ({self.gains})"
 
 
-def _arm_instance(model):
-    return model.GetModelInstanceByName(models.ARM.instance_name)
+def _arm_instance(model, arm):
+    return model.GetModelInstanceByName(arm.instance_name)
 
 
-def _mass_matrix(model):
+def _mass_matrix(model, arm):
     ctx = model.CreateDefaultContext()
-    model.SetPositions(ctx, models.ARM.home)
+    model.SetPositions(ctx, arm.home)
     return model.CalcMassMatrix(ctx)

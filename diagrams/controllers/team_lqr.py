@@ -2,6 +2,7 @@
 
 from dataclasses import dataclass, field
 
+from baxter_nash import models
 from baxter_nash.analysis import team
 
 from baxter_nash.diagrams.controllers.base import SolvedGames
@@ -25,16 +26,20 @@ class TeamLQR(GameController):
                                infinite_only=True)
         return self
 
-    def solve(self, duration=None):
-        """(LQ game, the team's solution), cached (bounded)."""
+    def validate_arm(self, prefix, arm):
+        self.game.validate_arm(f"{prefix}.game", arm)
+        return self
+
+    def solve(self, duration=None, arm=models.BAXTER):
+        """(LQ game, the team's solution) on `arm`, cached (bounded)."""
         def solve():
-            game = self.game.lq_game(prefix="controller.game")
+            game = self.game.lq_game(prefix="controller.game", arm=arm)
             return game, team.solve_team(game)
-        return _SOLVED.get(repr(self.game), solve)
+        return _SOLVED.get((repr(self.game), arm.url), solve)
 
     def label(self):
         return "TeamLQR"
 
     def add_to(self, builder, inputs):
-        game, solution = self.solve()
+        game, solution = self.solve(arm=inputs.arm)
         return add_game_controller(builder, inputs, game, solution, self.game.alpha)

@@ -39,6 +39,7 @@ from pydrake.systems.primitives import PassThrough, SharedPointerSystem
 
 from pydrake.systems.controllers import InverseDynamics
 
+from baxter_nash import models
 from baxter_nash.systems import Backlash, Gate, JointFriction
 
 from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, ArmDeviation, arm_plant
@@ -104,14 +105,15 @@ def robot_gravity_model(hardware, true_arm: ArmDeviation):
 
 
 def add_robot_gravity_compensation(builder, hardware, command, state, true_arm, seed,
-                                   gripper_opening=None, gate=None):
+                                   gripper_opening=None, gate=None, description=None):
     """command + g(q), g from the robot's own model (Drake's InverseDynamics in
     gravity-compensation mode and an Adder, as Drake's simulated iiwa driver does); the
     robot knows its gripper, not what the gripper holds. gate: an input port that
     switches g off (0) or on (1), or None (always on)."""
     model = robot_gravity_model(hardware, true_arm)
     stream = TRUE_ARM_STREAM if hardware.gravity_model == "calibrated" else 0
-    plant, _ = arm_plant(model, seed, stream, gripper_opening=gripper_opening)
+    plant, _ = arm_plant(model, seed, stream, gripper_opening=gripper_opening,
+                         description=description or models.BAXTER)
     SharedPointerSystem.AddToBuilder(builder, plant)     # InverseDynamics keeps a reference
     if gate is None:
         return add_plus_gravity(builder, plant, state, command, "robot_gravity_compensation",
@@ -143,14 +145,14 @@ def torque_lag(bandwidth_hz, n, plant_step):
 
 
 def add_command_path(builder, hardware, command, state, true_arm, effort_limits, seed,
-                     plant_step, gripper_opening=None, gate=None):
+                     plant_step, gripper_opening=None, gate=None, description=None):
     """The hardware's way from the controller's command to the arm's actuation (gate: the
     output port switching the robot's gravity compensation, or None)."""
     held = add_command_hold(builder, hardware, command, plant_step)
     demanded = held
     if hardware.gravity_by_robot:
         demanded = add_robot_gravity_compensation(builder, hardware, held, state, true_arm,
-                                                  seed, gripper_opening, gate)
+                                                  seed, gripper_opening, gate, description)
     applied = demanded
     if hardware.saturation:
         clip = builder.AddNamedSystem("effort_limits", Saturation(-effort_limits, effort_limits))
@@ -324,6 +326,7 @@ class HardwareInputs:
     joint_names: tuple
     gripper_opening: typing.Optional[float] = None
     gravity_gate: bool = False       # an input `gravity_gate` switches g(q) (the robot)
+    description: typing.Any = None   # the arm's models.ArmDescription (None: Baxter)
 
     @property
     def state(self):
@@ -354,7 +357,8 @@ class Twin(Diagram):
         measured, self._sensors = add_sensing(builder, hardware, q, n, inputs.x0[:n])
         path = add_command_path(builder, hardware, command.get_output_port(), q,
                                 inputs.true_arm, inputs.effort_limits, inputs.seed,
-                                inputs.plant_step, inputs.gripper_opening, gate)
+                                inputs.plant_step, inputs.gripper_opening, gate,
+                                inputs.description)
         force, friction = add_friction(builder, hardware, q, inputs.plant, inputs.arm,
                                        inputs.plant_step, inputs.joint_names, inputs.x0[:n])
         self.logged = _export(builder, path, command.get_output_port(), q, measured, friction)

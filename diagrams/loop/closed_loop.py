@@ -72,8 +72,9 @@ class ClosedLoop:
         self.hardware.set_rest_state(context, x0)
 
 
-def check_trajectory(trajectory, lower, upper, dt=0.01):
-    """ConfigError if the desired trajectory leaves the joint limits anywhere."""
+def check_trajectory(trajectory, lower, upper, names, dt=0.01):
+    """ConfigError if the desired trajectory leaves the joint limits anywhere (`names`:
+    the joints')."""
     times = np.arange(trajectory.start_time, trajectory.end_time + dt, dt)
     Q = trajectory.sample(times)[0]
     for k in range(Q.shape[1]):
@@ -81,7 +82,7 @@ def check_trajectory(trajectory, lower, upper, dt=0.01):
         if bad.size:
             i = bad[0]
             raise ConfigError(
-                f"trajectory: joint {models.ARM.short_names[k]} reaches {Q[i, k]:.4f} rad at "
+                f"trajectory: joint {names[k]} reaches {Q[i, k]:.4f} rad at "
                 f"t = {times[i]:.2f} s, outside its limits [{lower[k]:.4f}, {upper[k]:.4f}]; "
                 "plan the waypoints inside the limits")
 
@@ -125,7 +126,8 @@ def controller_model_plant(scenario, gravity=True, damping=True):
     config = scenario.controller_model if damping else dataclasses.replace(
         scenario.controller_model, damping_scale=0.0)
     return arm_plant(config, scenario.seed, gravity=gravity,
-                     gripper_opening=scenario.world.gripper_opening)[0]
+                     gripper_opening=scenario.world.gripper_opening,
+                     description=scenario.arm_description)[0]
 
 
 def controller_models(builder, scenario):
@@ -147,13 +149,17 @@ def controller_inputs(scenario, desired, state, trajectory, arm_models, limits, 
         model_with_gravity=arm_models.with_gravity, make_model=arm_models.make,
         effort_limits=limits["effort"], gravity_by_hardware=hw.gravity_by_robot,
         control_period=hw.control_period, measurement_age=age, command_latency=command,
-        initial_state=x0, duration=scenario.duration)
+        initial_state=x0, duration=scenario.duration, arm=scenario.arm_description)
+
+
+PLAN_CHECK_DT = 0.01           # s between the plan's clearance checks
 
 
 def plan_inputs(scenario):
-    """The arguments of plan_pick_and_place for the scenario's world (the contact world
-    grasps at the gripper's grasp point and dwells for the fingers)."""
-    return scenario.world.plan_inputs(scenario.trajectory_duration)
+    """The arguments of plan_pick_and_place for the scenario's world and arm (the contact
+    world grasps at the gripper's grasp point and dwells for the fingers)."""
+    return (*scenario.world.plan_inputs(scenario.trajectory_duration), PLAN_CHECK_DT,
+            scenario.arm_description)
 
 
 def scenario_plan(scenario):
@@ -192,8 +198,10 @@ def add_hardware(builder, scenario, parts, limits, x0, gravity_gate=False):
     return scenario.hardware.add_to(builder, HardwareInputs(
         plant=parts.plant, arm=parts.arm, true_arm=scenario.plant,
         effort_limits=limits["effort"], x0=x0, seed=scenario.seed,
-        plant_step=scenario.plant_config.time_step, joint_names=models.ARM.short_names,
-        gripper_opening=scenario.world.gripper_opening, gravity_gate=gravity_gate))
+        plant_step=scenario.plant_config.time_step,
+        joint_names=scenario.arm_description.short_names,
+        gripper_opening=scenario.world.gripper_opening, gravity_gate=gravity_gate,
+        description=scenario.arm_description))
 
 
 def actuate(builder, hardware, command, parts):
@@ -223,8 +231,9 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
     builder = DiagramBuilder()
     world = scenario.world
     parts = world.add_to(builder, scenario)
-    limits = models.arm_limits(parts.plant, parts.arm)
-    check_trajectory(trajectory, limits["lower"], limits["upper"])
+    arm = scenario.arm_description
+    limits = models.arm_limits(parts.plant, parts.arm, arm)
+    check_trajectory(trajectory, limits["lower"], limits["upper"], arm.short_names)
     desired = add_desired(builder, trajectory)
     arm_models = controller_models(builder, scenario)
     state = parts.plant.get_state_output_port(parts.arm)

@@ -38,13 +38,13 @@ GHOST_INFLATION = 1.15                          # ghost radii, so it sheathes a 
 BLOCK_PATH = "/carried_block"
 
 
-def _ghost_urdf():
+def _ghost_urdf(arm):
     """The arm's URDF without colours (so the ghost colour applies) and without the torso.
 
     Its cylinders are a little wider than the arm's, so that while the arm tracks well
     the ghost shows as a sheath around it instead of flickering through its surface.
     """
-    tree = ET.parse(models.model_file(models.ARM.url))
+    tree = ET.parse(models.model_file(arm.url))
     root = tree.getroot()
     for link in root.iter("link"):
         for visual in list(link.findall("visual")):
@@ -104,7 +104,8 @@ def add_visualization(builder, world, meshcat, q_desired):
     ghost_sg = builder.AddNamedSystem("ghost_scene_graph", SceneGraph())
     ghost_plant = MultibodyPlant(0.0)
     ghost_plant.RegisterAsSourceForSceneGraph(ghost_sg)
-    Parser(ghost_plant).AddModelsFromString(_ghost_urdf(), "urdf")
+    ghost = Parser(ghost_plant).AddModelsFromString(_ghost_urdf(world.description), "urdf")[0]
+    models.weld_at_mount(ghost_plant, ghost, world.description)
     ghost_plant.Finalize()
     to_pose = builder.AddNamedSystem("ghost_pose", MultibodyPositionToGeometryPose(ghost_plant))
     builder.Connect(q_desired, to_pose.get_input_port())
@@ -181,5 +182,5 @@ def _script_block(meshcat, loop, result, plan):
     plant = loop.plant
     ctx = plant.CreateDefaultContext()
     for t, k in replay_frames(result.t):
-        X = block_pose(plan, plant, ctx, t, result.q[k])
+        X = block_pose(plan, plant, ctx, t, result.q[k], loop.world_parts.description)
         meshcat.SetTransform(BLOCK_PATH, X, time_in_recording=t)

@@ -72,20 +72,19 @@ class Plan:
     peak_speed_ratio: float        # max |v_k| / v_limit_k along the trajectory
 
 
-def _scene_plant():
+def _scene_plant(description):
     builder = DiagramBuilder()
-    plant, scene_graph, arm, scn = models.add_arm_and_scene(builder)
+    plant, scene_graph, arm, scn = models.add_arm_and_scene(builder, arm=description)
     diagram = builder.Build()
     return diagram, plant, scene_graph, arm, scn
 
 
-def _solve_ik(plant, context, target, q_prev, lower, upper, tcp_offset):
+def _solve_ik(plant, context, target, q_prev, lower, upper, tcp_offset, gripper):
     """The posture putting the grasp point at the target, the gripper pointing down and,
     with a gripper (tcp_offset > 0), its fingers closing along the world's y axis,
     square to the axis-aligned block's faces."""
     ik = InverseKinematics(plant, context, with_joint_limits=False)
     q = ik.q()
-    gripper = plant.GetFrameByName(models.ARM.gripper_frame)
     p = np.asarray(target)
     ik.AddPositionConstraint(gripper, np.array([0.0, 0.0, tcp_offset]), plant.world_frame(),
                              p - TARGET_TOL, p + TARGET_TOL)
@@ -111,9 +110,9 @@ def _point_box_distance(p, center, half):
 
 
 def _waypoints(postures, dwell, hold):
-    """(names, postures): the targets' postures with the dwells repeated."""
-    names, out = ["home"], [models.ARM.home]
-    for (name, _), q in zip(TARGETS, postures):
+    """(names, postures): home and the targets' postures, with the dwells repeated."""
+    names, out = ["home"], [postures[0]]
+    for (name, _), q in zip(TARGETS, postures[1:]):
         names.append(name)
         out.append(q)
         if (dwell and name in ("at block", "place")) or (hold and name == "lift"):
@@ -131,8 +130,7 @@ def _timing(traj, names, dwell):
     return grasp, grasp, release, release
 
 
-def _target_errors(plant, ctx, traj, names, tcp_offset):
-    gripper = plant.GetFrameByName(models.ARM.gripper_frame)
+def _target_errors(plant, ctx, traj, names, tcp_offset, gripper):
     goal = dict(TARGETS)
     errs = []
     for name, t in zip(names, traj.times):
@@ -146,11 +144,10 @@ def _target_errors(plant, ctx, traj, names, tcp_offset):
 
 def _clearances(parts, traj, window, tcp_offset, check_dt):
     """(arm-obstacle, carried-block-obstacle distance, peak speed ratio) along the plan."""
-    diagram, plant, sg, arm, scn, root, ctx, lim = parts
+    diagram, plant, sg, arm, scn, root, ctx, lim, gripper = parts
     obstacle = plant.GetBodyByName("obstacle", scn)
     query_port = sg.get_query_output_port()
     sg_ctx = sg.GetMyContextFromRoot(root)
-    gripper = plant.GetFrameByName(models.ARM.gripper_frame)
     obs_center = np.array([scene.OBSTACLE_XY[0], scene.OBSTACLE_XY[1],
                            scene.TABLE_TOP_Z + scene.OBSTACLE_SIZE[2] / 2])
     obs_half = np.array(scene.OBSTACLE_SIZE) / 2
@@ -175,27 +172,29 @@ def _clearances(parts, traj, window, tcp_offset, check_dt):
     return float(min(arm_clear, 0.3)), float(block_clear), speed
 
 
-def _plan(duration, tcp_offset, dwell, hold, check_dt):
-    diagram, plant, sg, arm, scn = _scene_plant()
+def _plan(duration, tcp_offset, dwell, hold, check_dt, description):
+    diagram, plant, sg, arm, scn = _scene_plant(description)
     root = diagram.CreateDefaultContext()
     ctx = plant.GetMyMutableContextFromRoot(root)
-    lim = models.arm_limits(plant, arm)
+    lim = models.arm_limits(plant, arm, description)
+    gripper = plant.GetFrameByName(description.gripper_frame, arm)
     lower, upper = lim["lower"] + LIMIT_MARGIN, lim["upper"] - LIMIT_MARGIN
-    postures = [models.ARM.home]
+    postures = [description.home]
     for _, p in TARGETS:
-        postures.append(_solve_ik(plant, ctx, p, postures[-1], lower, upper, tcp_offset))
-    names, W = _waypoints(postures[1:], dwell, hold)
+        postures.append(_solve_ik(plant, ctx, p, postures[-1], lower, upper, tcp_offset,
+                                  gripper))
+    names, W = _waypoints(postures, dwell, hold)
     floor = [hold if b == "lift (hold)" else max(1.0, dwell) if b.endswith("(hold)") else 1.0
              for b in names[1:]]
     traj = SmoothJointTrajectory.through(W, lim["velocity"], duration, min_segment=floor)
     grasp, grasp_end, release, release_end = _timing(traj, names, dwell)
-    parts = (diagram, plant, sg, arm, scn, root, ctx, lim)
+    parts = (diagram, plant, sg, arm, scn, root, ctx, lim, gripper)
     arm_clear, block_clear, speed = _clearances(parts, traj, (grasp_end, release), tcp_offset,
                                                 check_dt)
     return Plan(trajectory=traj, names=names, targets=np.array([p for _, p in TARGETS]),
                 grasp_time=float(grasp), grasp_end=float(grasp_end), release_time=float(release),
                 release_end=float(release_end), tcp_offset=float(tcp_offset),
-                target_errors=_target_errors(plant, ctx, traj, names, tcp_offset),
+                target_errors=_target_errors(plant, ctx, traj, names, tcp_offset, gripper),
                 obstacle_clearance=arm_clear, block_clearance=block_clear,
                 peak_speed_ratio=speed)
 
@@ -206,15 +205,16 @@ def plan_cache_dir():
     return Path(root) if root else Path.home() / ".cache" / "baxter-nash" / "plans"
 
 
-def plan_key(duration, tcp_offset, dwell, hold, check_dt):
-    """A hash of everything a plan depends on: its inputs, the model files and the
-    planning code itself."""
+def plan_key(duration, tcp_offset, dwell, hold, check_dt, arm=models.BAXTER):
+    """A hash of everything a plan depends on: its inputs, the arm (its model file, home,
+    mount and tool frame), the scene's model file and the planning code itself."""
     h = hashlib.sha256()
     h.update(json.dumps([PLAN_VERSION, duration, tcp_offset, dwell, hold, check_dt,
-                         [list(p) for _, p in TARGETS], list(models.ARM.home),
+                         [list(p) for _, p in TARGETS], list(arm.home_q), arm.mount,
+                         arm.gripper_frame, arm.joint_names,
                          LIMIT_MARGIN, TARGET_TOL, DOWN_TOL]).encode())
     from baxter_nash.systems import joint_trajectory as trajectory_code
-    for path in (models.model_file(models.ARM.url), models.model_file(models.SCENE_URL),
+    for path in (models.model_file(arm.url), models.model_file(models.SCENE_URL),
                  Path(__file__), Path(trajectory_code.__file__)):
         h.update(path.read_bytes())
     return h.hexdigest()[:24]
@@ -251,14 +251,17 @@ def _load(path):
 
 
 @functools.lru_cache(maxsize=16)
-def plan_pick_and_place(duration=20.0, tcp_offset=0.0, dwell=0.0, hold=0.0, check_dt=0.01):
-    """The task's joint trajectory and its checks, from the disk cache when it has them."""
-    path = plan_cache_dir() / f"plan-{plan_key(duration, tcp_offset, dwell, hold, check_dt)}.npz"
+def plan_pick_and_place(duration=20.0, tcp_offset=0.0, dwell=0.0, hold=0.0, check_dt=0.01,
+                        arm=models.BAXTER):
+    """The task's joint trajectory for `arm` and its checks, from the disk cache when it
+    has them."""
+    key = plan_key(duration, tcp_offset, dwell, hold, check_dt, arm)
+    path = plan_cache_dir() / f"plan-{key}.npz"
     try:
         return _load(path)
     except (OSError, KeyError, ValueError):
         pass
-    plan = _plan(duration, tcp_offset, dwell, hold, check_dt)
+    plan = _plan(duration, tcp_offset, dwell, hold, check_dt, arm)
     try:
         _save(plan, path)
     except OSError:
@@ -266,13 +269,13 @@ def plan_pick_and_place(duration=20.0, tcp_offset=0.0, dwell=0.0, hold=0.0, chec
     return plan
 
 
-def block_pose(plan, plant, context, t, q):
+def block_pose(plan, plant, context, t, q, arm=models.BAXTER):
     """World pose of the block at time t on the welded world: at rest, carried by the
     gripper, or placed (the replay moves only its picture)."""
     start = RigidTransform([scene.BLOCK_XY[0], scene.BLOCK_XY[1], BLOCK_Z])
     if t < plan.grasp_time:
         return start
-    gripper = plant.GetFrameByName(models.ARM.gripper_frame)
+    gripper = plant.GetFrameByName(arm.gripper_frame)
     if t > plan.release_time:
         q = plan.trajectory.eval(plan.release_time)[0]
     plant.SetPositions(context, q)

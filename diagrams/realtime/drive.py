@@ -166,7 +166,8 @@ def build_drive(scenario, lcm, first: FirstState):
     inbox, state, stamp = _add_state(builder, lcm, ri.channels.state, n, hw.control_period)
     desired = add_desired(builder, trajectory)
     arm_models = controller_models(builder, scenario)
-    limits = models.arm_limits(*arm_plant(scenario.controller_model))
+    arm = scenario.arm_description
+    limits = models.arm_limits(*arm_plant(scenario.controller_model, description=arm), arm)
     x0 = np.concatenate([first.q, first.v])
     inputs = controller_inputs(scenario, desired, state, trajectory, arm_models, limits, x0)
     outputs = scenario.controller.add_to(builder, inputs)

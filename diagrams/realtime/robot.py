@@ -169,8 +169,9 @@ def build_robot(scenario, lcm, duration):
     plan = scenario_plan(scenario)
     builder = DiagramBuilder()
     parts = scenario.world.add_to(builder, robot_scenario, geometry=False)
-    limits = models.arm_limits(parts.plant, parts.arm)
-    check_trajectory(plan.trajectory, limits["lower"], limits["upper"])
+    limits = models.arm_limits(parts.plant, parts.arm, scenario.arm_description)
+    check_trajectory(plan.trajectory, limits["lower"], limits["upper"],
+                     scenario.arm_description.short_names)
     x0 = initial_state(scenario, plan.trajectory)
     n = x0.size // 2
     hardware = add_hardware(builder, robot_scenario, parts, limits, x0, gravity_gate=True)

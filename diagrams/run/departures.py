@@ -14,25 +14,30 @@ from baxter_nash.analysis import paper
 from baxter_nash.diagrams.controllers import Nash
 
 
-def _names(indices):
-    return ", ".join(models.ARM.short_names[k] for k in indices)
+def _names(indices, arm):
+    return ", ".join(arm.short_names[k] for k in indices)
 
 
-def _state_weight_lines(controller, Q):
+def _state_weight_lines(controller, Q, arm):
     lam = float(np.linalg.eigvalsh(Q)[0])
-    bad = paper.indefinite_joints(Q)
+    n = Q.shape[0] // 2
+    bad = paper.indefinite_joints(Q, n)
     if controller.weights is not None:
         head = "Custom weights (controller.weights) replace the paper's: "
         if bad:
             return [head + f"player 1's Q is indefinite (smallest eigenvalue {lam:.4f}; the "
-                    f"joint blocks of {_names(bad)} are indefinite)."]
+                    f"joint blocks of {_names(bad, arm)} are indefinite)."]
         return [head + f"player 1's Q is positive semi-definite (smallest eigenvalue {lam:.4f})."]
+    if not arm.is_baxter:
+        return [f"The arm is {arm.name}, not the paper's Baxter: its game is the paper's block "
+                f"form (15) on the arm's own per-joint weights Q11 and L11, each joint block "
+                f"of Q floored at {paper.Q_FLOOR} (smallest eigenvalue {lam:.4f})."]
     paper_lam = float(np.linalg.eigvalsh(paper.paper_Q())[0])
     line = (f"Q is claimed positive semi-definite but is indefinite: smallest eigenvalue "
             f"{paper_lam:.4f}; the joint blocks [[Q11_k, 6], [6, 0.5 Q11_k]] of "
-            f"{_names(paper.indefinite_joints(paper.paper_Q()))} are indefinite (Q11_k < "
+            f"{_names(paper.indefinite_joints(paper.paper_Q()), arm)} are indefinite (Q11_k < "
             f"sqrt(72) = {np.sqrt(72):.3f}). ")
-    if controller.preset == "paper":
+    if controller.preset_for(arm) == "paper":
         return [line + "This run (preset paper) keeps Q verbatim (allow_indefinite)."]
     return [line + f"This run (preset default) clips each joint block's eigenvalues at "
             f"{paper.Q_FLOOR} (smallest eigenvalue now {lam:.4f})."]
@@ -51,12 +56,12 @@ def _cost_weight_lines(controller):
     ]
 
 
-def game_departures(controller, game, solution):
-    """The departures of a Nash controller's game and its solution."""
+def game_departures(controller, game, solution, arm=models.BAXTER):
+    """The departures of a Nash controller's game on `arm` and its solution."""
     Q = game.Q[0]
     lines = ["Hamiltonians (18)-(19) drop the 1/2 on the control terms; the gains (24)-(25) and "
              "this software use the 1/2 convention throughout."]
-    lines += _state_weight_lines(controller, Q)
+    lines += _state_weight_lines(controller, Q, arm)
     lines += _cost_weight_lines(controller)
     chosen = " (the project's choice, analysis.alpha_choice.choose_alpha: the gentlest " \
              "alpha that settles the paper's worst initial error, 0.05 rad on every joint, " \
@@ -87,7 +92,8 @@ def departures(loop):
     lines = []
     if isinstance(controller, Nash) and loop.controller.setup is not None:
         setup = loop.controller.setup
-        lines += game_departures(controller, setup.lq_game, setup.solution)
+        lines += game_departures(controller, setup.lq_game, setup.solution,
+                                 scenario.arm_description)
     else:
         lines.append(f"The controller is {type(controller).__name__}, not the paper's Nash "
                      "law (a comparison).")

@@ -16,18 +16,17 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.layout_engine import PlaceHolderLayoutEngine  # noqa: E402
 import numpy as np  # noqa: E402
 
-from baxter_nash import models
 
 from baxter_nash.diagrams.controllers import label_of  # noqa: E402
 from baxter_nash.diagrams.run.metrics import applied_torque  # noqa: E402
 
-NAMES = models.ARM.short_names
 EXPERIMENTAL, SIMULATED, DESIRED = "tab:blue", "tab:green", "tab:red"
 
 
-def _joint_panels(title, ylabel, n=len(NAMES)):
-    """One panel per joint, two columns, every panel with its own tick labels, and a
-    free panel for the legend (`joint_legend`)."""
+def _joint_panels(title, ylabel, names):
+    """One panel per joint (`names`), two columns, every panel with its own tick labels,
+    and a free panel for the legend (`joint_legend`)."""
+    n = len(names)
     rows = -(-(n + 1) // 2)
     fig, axes = plt.subplots(rows, 2, figsize=(11, 2.5 * rows), sharex=True)
     fig.suptitle(title)
@@ -42,7 +41,7 @@ def _joint_panels(title, ylabel, n=len(NAMES)):
     for ax in axes[n:]:
         ax.axis("off")
     for k in range(n):
-        axes[k].set_title(NAMES[k])
+        axes[k].set_title(names[k])
         axes[k].set_ylabel(ylabel)
         axes[k].grid(alpha=0.3)
         axes[k].tick_params(labelbottom=True)
@@ -66,7 +65,7 @@ def _runs(result, ideal):
 
 
 def _per_joint_figure(path, title, ylabel, runs, series, extra=None):
-    fig, ax = _joint_panels(title, ylabel)
+    fig, ax = _joint_panels(title, ylabel, runs[0][0].scenario.arm_description.short_names)
     for run, label, colour in runs:
         y = series(run)
         for k in range(len(ax)):

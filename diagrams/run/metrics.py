@@ -8,7 +8,6 @@ import numpy as np
 
 from baxter_nash import analysis as an
 from baxter_nash.analysis.alpha_choice import SETTLE_TIME_S
-from baxter_nash import models
 
 
 SCHEMA = "baxter-nash/metrics/2"
@@ -41,33 +40,35 @@ def saturated(result):
     return np.any(np.abs(demanded) > result.loop.limits["effort"], axis=1)
 
 
-def _per_joint(values):
+def _per_joint(values, names):
     """{joint: value}, None where the value is undefined (a window the run never reached)."""
     return {k: (float(v) if np.isfinite(v) else None)
-            for k, v in zip(models.ARM.short_names, np.asarray(values, dtype=float))}
+            for k, v in zip(names, np.asarray(values, dtype=float))}
 
 
 def _tracking(result):
     e1 = result.e1
+    names = result.scenario.arm_description.short_names
     window = (result.t >= SETTLE_TIME_S) & (result.t <= result.loop.trajectory.end_time)
     rms_task = np.sqrt(np.mean(e1[window] ** 2, axis=0)) if np.any(window) else \
         np.full(e1.shape[1], np.nan)
     return {
-        "tracking_error_max_rad": _per_joint(np.max(np.abs(e1), axis=0)),
-        "tracking_error_rms_rad": _per_joint(np.sqrt(np.mean(e1 ** 2, axis=0))),
-        "tracking_error_rms_after_settling_rad": _per_joint(rms_task),
-        "final_error_rad": _per_joint(np.abs(e1[-1])),
+        "tracking_error_max_rad": _per_joint(np.max(np.abs(e1), axis=0), names),
+        "tracking_error_rms_rad": _per_joint(np.sqrt(np.mean(e1 ** 2, axis=0)), names),
+        "tracking_error_rms_after_settling_rad": _per_joint(rms_task, names),
+        "final_error_rad": _per_joint(np.abs(e1[-1]), names),
         "final_error_max_rad": float(np.max(np.abs(e1[-1]))),
     }
 
 
 def _torques(result):
     tau = applied_torque(result)
+    names = result.scenario.arm_description.short_names
     effort = result.loop.limits["effort"]
     peak = np.max(np.abs(tau), axis=0)
     return {
-        "peak_torque_nm": _per_joint(peak),
-        "effort_limit_nm": _per_joint(effort),
+        "peak_torque_nm": _per_joint(peak, names),
+        "effort_limit_nm": _per_joint(effort, names),
         "peak_torque_fraction_of_limit": float(np.max(peak / effort)),
         "control_energy_torque_n2m2s": _integral(result.t, np.sum(tau ** 2, axis=1)),
         "time_saturated_s": _integral(result.t, saturated(result).astype(float)),
@@ -118,7 +119,7 @@ def compute_metrics(result):
         "versions": versions(),
         "controller": type(result.scenario.controller).__name__,
         "status": result.status.as_dict(),
-        "joints": list(models.ARM.short_names),
+        "joints": list(result.scenario.arm_description.short_names),
         "config": result.scenario.as_dict(),
         **_tracking(result),
         **_torques(result),

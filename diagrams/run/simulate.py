@@ -12,7 +12,6 @@ import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from baxter_nash import models
 from baxter_nash.analysis import running_costs
 
 from baxter_nash.diagrams.loop.closed_loop import ClosedLoop, build_closed_loop
@@ -172,7 +171,7 @@ class LimitsCheck:
         fast = ~np.isfinite(v) | (np.abs(v) > self.speed) | ~np.isfinite(q)
         out = fast | (q < self.lower) | (q > self.upper)
         r = int(np.flatnonzero(out.any(axis=1))[0])     # one exists: the bound test failed
-        names = models.ARM.short_names
+        names = self.loop.scenario.arm_description.short_names
         if fast[r].any():
             k = int(np.argmax(fast[r]))
             return RunStatus("diverged", float(t[r]), names[k],

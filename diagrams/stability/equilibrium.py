@@ -13,7 +13,6 @@ import dataclasses
 import numpy as np
 from scipy.optimize import least_squares
 
-from baxter_nash import models
 from baxter_nash.analysis import continuation, linearization as lin
 from baxter_nash.systems import SmoothJointTrajectory
 
@@ -86,7 +85,8 @@ def _solve_equilibrium(loop, ctx, q_des, q_guess):
     if np.any(outside):
         k = int(np.argmax(outside))
         raise NoEquilibrium(f"the equilibrium is outside the joint limits (joint "
-                            f"{models.ARM.short_names[k]} at {q[k]:.3f} rad)")
+                            f"{loop.scenario.arm_description.short_names[k]} at "
+                            f"{q[k]:.3f} rad)")
     residual(best.x)          # leave the context at the equilibrium
     return best.x
 
@@ -98,7 +98,7 @@ def equilibrium_loop(scenario, q_des=None, q_guess=None):
     the posture, then the controller's states). Returns (loop, context, u_eq) with
     u_eq = [q; controller states]; raises NoEquilibrium.
     """
-    q_des = models.ARM.home if q_des is None else np.asarray(q_des, dtype=float)
+    q_des = scenario.arm_description.home if q_des is None else np.asarray(q_des, dtype=float)
     loop = build_closed_loop(scenario, trajectory=SmoothJointTrajectory.constant(q_des),
                              log=False)
     ctx = loop.diagram.CreateDefaultContext()
@@ -147,10 +147,9 @@ def with_plant(scenario, **changes):
     return dataclasses.replace(scenario, plant=dataclasses.replace(scenario.plant, **changes))
 
 
-def offset_from_home(u):
-    """How far the held posture (the first n entries of u) is from the home posture."""
-    n = models.ARM.n_joints
-    return float(np.max(np.abs(np.asarray(u)[:n] - models.ARM.home)))
+def offset_from_home(u, arm):
+    """How far the held posture (the first n entries of u) is from `arm`'s home posture."""
+    return float(np.max(np.abs(np.asarray(u)[:arm.n_joints] - arm.home)))
 
 
 def stable_at(scenario, q_guess=None):
@@ -177,12 +176,13 @@ def failure_reason(scenario, q_guess):
 BRANCH_STEP_RAD = 0.3      # rad; the held posture moves at most this much in one accepted step
 
 
-def _posture_move(old, new):
-    n = models.ARM.n_joints
-    return float(np.max(np.abs(np.asarray(new)[:n] - np.asarray(old)[:n])))
+def _no_jumps(arm):
+    """follow_branch's settings: a step may move the held posture at most BRANCH_STEP_RAD."""
+    n = arm.n_joints
 
-
-_NO_JUMPS = dict(distance=_posture_move, max_move=BRANCH_STEP_RAD)
+    def posture_move(old, new):
+        return float(np.max(np.abs(np.asarray(new)[:n] - np.asarray(old)[:n])))
+    return dict(distance=posture_move, max_move=BRANCH_STEP_RAD)
 
 
 def branch_point(make, nominal, value, A_cl, name="the model error"):
@@ -198,8 +198,9 @@ def branch_point(make, nominal, value, A_cl, name="the model error"):
         except NoEquilibrium:
             return False, None
     spacing = "linear" if nominal == 0.0 else "geometric"
+    arm = make(nominal).arm_description
     reached, bracketed, q = continuation.follow_branch(found, nominal, value, spacing=spacing,
-                                                       steps=8, **_NO_JUMPS)
+                                                       steps=8, **_no_jumps(arm))
     if bracketed:
         return dict(stable=False, lost_at=float(reached),
                     note=f"the holding equilibrium followed from the exact model is lost at "
@@ -208,20 +209,22 @@ def branch_point(make, nominal, value, A_cl, name="the model error"):
     A_m, v_m, u_m = linearized_loop(make(float(value)), q_guess=q)
     return dict(stable=v_m.stable, spectral_abscissa=v_m.spectral_abscissa,
                 eigenvalue_shift=lin.eigenvalue_distance(A_m, A_cl),
-                equilibrium_offset_rad=offset_from_home(u_m))
+                equilibrium_offset_rad=offset_from_home(u_m, arm))
 
 
 def margin(make, lo, hi, spacing, max_sag=None):
     """follow_branch on Drake's verdict; with max_sag, the held posture must also stay
     within max_sag rad of q_des. Returns (value, bracketed, q_eq)."""
+    arm = make(lo).arm_description
+
     def evaluate(value, guess):
         ok, q = stable_at(make(value), guess)
         if ok and max_sag is not None:
-            ok = offset_from_home(q) <= max_sag
+            ok = offset_from_home(q, arm) <= max_sag
         return ok, q
     if not evaluate(lo, None)[0]:
         return lo, True, None          # not even the exact model: no margin at all
-    return continuation.follow_branch(evaluate, lo, hi, spacing=spacing, **_NO_JUMPS)
+    return continuation.follow_branch(evaluate, lo, hi, spacing=spacing, **_no_jumps(arm))
 
 
 SAG_RAD = 0.05    # a held posture this far off q_des is the paper's whole initial error

@@ -19,7 +19,6 @@ import json
 
 import numpy as np
 
-from baxter_nash import models
 from baxter_nash.analysis import linearization as lin
 
 from baxter_nash.diagrams.stability import equilibrium as eq
@@ -50,7 +49,7 @@ def _exact(scenario):
 def _equilibrium_section(exact, A_cl):
     A_e, v_eq, _ = eq.linearized_loop(exact)
     return dict(
-        posture=models.ARM.home.tolist(),
+        posture=exact.arm_description.home.tolist(),
         eigenvalues_drake=[[z.real, z.imag] for z in lin.sorted_eigenvalues(A_e)],
         eigenvalues_analytic=[[z.real, z.imag] for z in lin.sorted_eigenvalues(A_cl)],
         eigenvalue_distance=lin.eigenvalue_distance(A_e, A_cl),
@@ -101,7 +100,7 @@ def _configured_section(scenario, A_cl):
     try:
         A_m, v_m, x_m = eq.linearized_loop(config)
         out = dict(verdict=v_m.text(), stable=v_m.stable, spectral_abscissa=v_m.spectral_abscissa,
-                   equilibrium_offset_rad=eq.offset_from_home(x_m),
+                   equilibrium_offset_rad=eq.offset_from_home(x_m, config.arm_description),
                    offending=[[z.real, z.imag] for z in v_m.offending])
     except eq.NoEquilibrium as exc:
         out = dict(verdict=f"UNSTABLE: {exc}", stable=False)
@@ -131,10 +130,10 @@ def _margins_section(exact, A_cl, samples):
     return dict(
         system=SYSTEM_MARGINS, eigenvalue_moves=moves,
         mass_scale_max=m_max, mass_scale_bracketed=m_br,
-        mass_scale_max_sag_rad=eq.offset_from_home(q_m),
+        mass_scale_max_sag_rad=eq.offset_from_home(q_m, exact.arm_description),
         mass_scale_min=1.0 / inv_max, mass_scale_min_bracketed=inv_br,
         payload_kg_max=p_max, payload_bracketed=p_br,
-        payload_max_sag_rad=eq.offset_from_home(q_p),
+        payload_max_sag_rad=eq.offset_from_home(q_p, exact.arm_description),
         limited_by=limits, sag_limit_rad=eq.SAG_RAD,
         mass_scale_max_within_sag=within["mass_scale"][0],
         payload_kg_max_within_sag=within["payload_kg"][0],

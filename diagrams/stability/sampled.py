@@ -19,7 +19,6 @@ import dataclasses
 
 import numpy as np
 
-from baxter_nash import models
 from baxter_nash.analysis import linearization as lin
 from baxter_nash.analysis import sampled
 from baxter_nash.systems import SmoothJointTrajectory
@@ -108,8 +107,8 @@ def loop_with_one_period_latency(scenario):
     h = smooth.hardware.control_period
     smooth = dataclasses.replace(smooth, hardware=dataclasses.replace(
         smooth.hardware, command_latency_s=h))
-    loop = build_closed_loop(smooth, trajectory=SmoothJointTrajectory.constant(models.ARM.home),
-                             log=False)
+    home = scenario.arm_description.home
+    loop = build_closed_loop(smooth, trajectory=SmoothJointTrajectory.constant(home), log=False)
     return loop, left
 
 
@@ -131,7 +130,8 @@ def linearize_twin(scenario):
     keeps stable (frequency sweeping, analysis.sampled.largest_stable_delay_of)."""
     loop, left = loop_with_one_period_latency(scenario)
     ctx = loop.diagram.CreateDefaultContext()
-    ctx, residual = discrete_equilibrium(loop, ctx, models.ARM.home)
+    home = scenario.arm_description.home
+    ctx, residual = discrete_equilibrium(loop, ctx, home)
     J = lin.discrete_update_jacobian(loop.diagram, ctx)
     F, G, H = split_at_command(J, _hold_indices(loop, ctx))
     hw = scenario.hardware
@@ -150,7 +150,7 @@ def linearize_twin(scenario):
         method=f"AutoDiffXd Jacobian of Drake's discrete update ({J.shape[0]} states with "
                "a one-period command hold), lifted to each command latency",
         left_out=left, equilibrium_residual=residual,
-        equilibrium_offset_rad=float(np.max(np.abs(q_eq - models.ARM.home))),
+        equilibrium_offset_rad=float(np.max(np.abs(q_eq - home))),
         states=int(F.shape[0] + m_cfg * G.shape[1]), spectral_radius=radius,
         stable=radius < 1.0, slowest_rate_per_s=float(np.log(radius) / h),
         command_latency_s=m_cfg * h, measurement_age_s=age,

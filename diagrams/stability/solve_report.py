@@ -51,28 +51,33 @@ def load_game(path):
         raise ConfigError(f"--game {path}: {exc}") from None
 
 
-def preset_labels(n_joints):
-    names = models.ARM.short_names[:n_joints]
+def preset_labels(arm):
+    names = arm.short_names
     return [f"e1_{j}" for j in names] + [f"e2_{j}" for j in names]
 
 
-def game_of_args(args):
-    """(game, label, state labels) for the command's --game or --preset/--players."""
+def game_of_args(args, arm=models.BAXTER):
+    """(game, label, state labels) for the command's --game or --preset/--players, the
+    presets on `arm`'s joints (the paper's preset is Baxter's)."""
     if args.game:
         if args.preset or args.n_players is not None:
             raise ConfigError("--preset/--players: do not apply with --game (the file gives "
                               "the game); drop them")
         game = load_game(args.game)
         return game, str(args.game), [f"x{k + 1}" for k in range(game.n)]
-    preset = args.preset or "paper"
+    preset = args.preset or ("paper" if arm.is_baxter else "default")
+    if preset == "paper" and not arm.is_baxter:
+        raise ConfigError(f"--preset: 'paper' is Baxter's game; on {arm.name} use --preset "
+                          "default (its own per-joint weights)")
     players = 2 if args.n_players is None else args.n_players
     if players < 1:
         raise ConfigError(f"--players: {players} is invalid; a game needs at least one player")
     if players not in (2, 3) or (players == 3 and preset != "default"):
         raise ConfigError(f"--players: {players} is not offered by preset {preset!r} (2 "
                           "players, or 3 with --preset default)")
-    game = games.preset_game(preset, n_players=players)
-    return game, f"preset {preset}", preset_labels(game.n // 2)
+    game = games.preset_game(preset, n_players=players, q11=arm.q11, l11=arm.l11, q3=arm.q3)
+    where = "" if arm.is_baxter else f" on {arm.name}"
+    return game, f"preset {preset}{where}", preset_labels(arm)
 
 
 def solve_report(game, method="auto", tol=1e-12, max_iter=None, equilibria=False):

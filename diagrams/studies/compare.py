@@ -132,7 +132,8 @@ def margins_of(controller, scenario, delay=True):
         for key, (value, bracketed, _) in eq.model_error_margins(exact, sag).items():
             out[f"{key}_max{suffix}"] = value if bracketed else None
     if delay:
-        design = controller.design(controller_model_plant(exact), exact.duration)
+        design = controller.design(controller_model_plant(exact), exact.duration,
+                                   exact.arm_description)
         out["design_delay_margin_s"] = (None if design is None else
                                         sampled.continuous_delay_margin(design.A, design.B,
                                                                         design.K))

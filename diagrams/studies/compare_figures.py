@@ -18,7 +18,8 @@ BAR_COLUMNS = (("tracking_error_rms_after_settling_max_rad", "RMS error after 5 
 
 
 def _overlay(path, title, ylabel, names, runs, world, series, limits=None):
-    fig, ax = _joint_panels(title, ylabel)
+    joints = next(iter(runs.values())).scenario.arm_description.short_names
+    fig, ax = _joint_panels(title, ylabel, joints)
     for name in names:
         run = runs.get((name, world))
         if run is None:

@@ -135,14 +135,15 @@ def design_models(cfg: DesignConfig):
     box, base = cfg.design, cfg.base
     traj = scenario_plan(base).trajectory
     times = np.arange(0.0, base.duration + 1e-9, SAMPLE_PERIOD_S)
-    law = arm_plant(ArmDeviation(damping_scale=0.0))[0]
+    description = base.arm_description
+    law = arm_plant(ArmDeviation(damping_scale=0.0), description=description)[0]
     n = traj.n
     e1 = -base.initial_error * np.ones(n)          # q(0) = q_des(0) + the largest error
     x0 = np.concatenate([np.zeros(n), e1, box.game.alpha * e1])
     causes = _causes(box)
     out = []
     for ms, pl in box.corners():
-        arm = arm_plant(ArmDeviation(mass_scale=ms, payload_kg=pl))[0]
+        arm = arm_plant(ArmDeviation(mass_scale=ms, payload_kg=pl), description=description)[0]
         out.append(corner_model(corner_label(ms, pl), law, arm, traj, times, box.game.alpha, x0,
                                 causes, signed=("gravity_residual",)))
     return out
@@ -158,14 +159,14 @@ def goals_of(cfg: DesignConfig):
     return bd.Goals(final_error_rad=g.final_error_rad, rms_rad=g.rms_after_settling_rad,
                     settle_s=SETTLE_TIME_S, trajectory_end_s=base.trajectory_duration,
                     torque_fraction=g.torque_fraction,
-                    effort_limits=_effort_limits(),
+                    effort_limits=_effort_limits(base.arm_description),
                     min_stable_command_latency_s=g.delay_margin_factor
                     * box.twin.command_latency_s)
 
 
-def _effort_limits():
-    plant, arm = arm_plant(ArmDeviation())
-    return models.arm_limits(plant, arm)["effort"]
+def _effort_limits(description):
+    plant, arm = arm_plant(ArmDeviation(), description=description)
+    return models.arm_limits(plant, arm, description)["effort"]
 
 
 def loop_of(hw: Hardware):
@@ -279,8 +280,8 @@ def run_design(cfg, say=lambda text: None, simulate=True):
     goals, loop = goals_of(cfg), loop_of(cfg.design.twin)
     game = cfg.design.game
     say(f"searching {len(bd.SHAPES)} shapes, each joint stiffened one level at a time")
-    design = bd.choose_box_design(game.lq_game(prefix="design.game"), game.alpha, corners,
-                                  goals, loop)
+    base_game = game.lq_game(prefix="design.game", arm=cfg.base.arm_description)
+    design = bd.choose_box_design(base_game, game.alpha, corners, goals, loop)
     controller = controller_of(design, game)
     report = dict(box=_box_summary(cfg), goals=dataclasses.asdict(cfg.design.goals),
                   design=dict(shape=design.shape, r_scale=design.r_scale,

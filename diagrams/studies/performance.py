@@ -55,7 +55,7 @@ def nash_loop(scenario, log=True, monitored=False):
 
 def _matched_gains(scenario):
     game = scenario.controller if isinstance(scenario.controller, Nash) else Nash()
-    return game.equivalent_pd(scenario.duration)
+    return game.equivalent_pd(scenario.duration, scenario.arm_description)
 
 
 def _pd_computed_torque(builder, model, kp, kd, desired_state, vdot_desired, state):
@@ -86,10 +86,12 @@ def cpp_loop(scenario, log=True):
     builder = DiagramBuilder()
     plant = builder.AddNamedSystem("arm", MultibodyPlant(scenario.plant_config.time_step))
     ApplyMultibodyPlantConfig(scenario.plant_config, plant)
-    arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM)
+    arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM,
+                  description=scenario.arm_description)
     plant.Finalize()
     n = plant.num_velocities(arm)
-    model, _ = arm_plant(scenario.controller_model, scenario.seed)
+    model, _ = arm_plant(scenario.controller_model, scenario.seed,
+                         description=scenario.arm_description)
     SharedPointerSystem.AddToBuilder(builder, model)     # the controllers keep a reference
     kp, kd = _matched_gains(scenario)
     source = builder.AddSystem(TrajectorySource(plan.trajectory.to_piecewise_polynomial(),

@@ -84,12 +84,14 @@ def add_contact_world(builder, scenario):
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     plant.set_name("baxter")
     true_arm = dataclasses.replace(scenario.plant, with_gripper=False)   # the real one below
-    arm = add_arm(plant, true_arm, scenario.seed, TRUE_ARM_STREAM)
+    arm = add_arm(plant, true_arm, scenario.seed, TRUE_ARM_STREAM,
+                  description=scenario.arm_description, pictures=True)
     gripper = models.add_gripper(plant, arm)
     scn = models.add_contact_scene(plant)
     plant.Finalize()
     _filter_self_collisions(plant, scene_graph, [arm, gripper])
-    return WorldParts(plant, scene_graph, arm, scn, gripper)
+    return WorldParts(plant, scene_graph, arm, scn, gripper,
+                      description=scenario.arm_description)
 
 
 def finger_schedule(plan):
@@ -253,6 +255,10 @@ class Contact:
     grasp: Grasp = dataclasses.field(default_factory=Grasp)
 
     def validate(self, scenario):
+        arm = scenario.arm_description
+        if not arm.contact_gripper:
+            raise ConfigError(f"world: !Contact is invalid on the arm {arm.name}: the contact "
+                              "world's parallel gripper is Baxter's; use world: !Welded {}")
         self.grasp.validate("world.grasp")
         if not scenario.plant_config.time_step:
             raise ConfigError("plant_config.time_step: 0.0 is invalid for world: !Contact; "

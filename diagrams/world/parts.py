@@ -8,6 +8,8 @@ from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from baxter_nash import models
+
 
 @dataclass
 class WorldParts:
@@ -16,3 +18,4 @@ class WorldParts:
     arm: ModelInstanceIndex
     scene: ModelInstanceIndex
     gripper: typing.Optional[ModelInstanceIndex] = None   # the contact world's
+    description: models.ArmDescription = models.BAXTER    # the arm's

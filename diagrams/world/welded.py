@@ -34,20 +34,22 @@ def add_welded_world(builder, scenario, geometry=False):
     if not geometry:
         plant = builder.AddNamedSystem("baxter", MultibodyPlant(scenario.plant_config.time_step))
         ApplyMultibodyPlantConfig(scenario.plant_config, plant)
-        arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM)
+        arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM,
+                      description=scenario.arm_description)
         scene = models.add_pick_and_place_scene(plant)
         plant.Finalize()
-        return WorldParts(plant, None, arm, scene)
+        return WorldParts(plant, None, arm, scene, description=scenario.arm_description)
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     plant.set_name("baxter")
-    arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM)
+    arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM,
+                  description=scenario.arm_description, pictures=True)
     scene = models.add_pick_and_place_scene(plant)
     plant.Finalize()
     everything = plant.CollectRegisteredGeometries(
         [plant.get_body(BodyIndex(i)) for i in range(plant.num_bodies())])
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeWithin(everything))
-    return WorldParts(plant, scene_graph, arm, scene)
+    return WorldParts(plant, scene_graph, arm, scene, description=scenario.arm_description)
 
 
 @dataclass
@@ -61,8 +63,9 @@ class Welded:
         return self
 
     def plan_inputs(self, trajectory_duration):
-        """The arguments of loop.task.plan_pick_and_place for this world."""
-        return (float(trajectory_duration),)
+        """The arguments of loop.task.plan_pick_and_place for this world: the grasp point
+        at the arm's tool frame, no dwells."""
+        return (float(trajectory_duration), 0.0, 0.0, 0.0)
 
     def add_to(self, builder, scenario, geometry=False):
         return add_welded_world(builder, scenario, geometry)

@@ -210,6 +210,12 @@ def schema_reference():
     return "\n".join(lines) + "\n"
 
 
+def section_yaml(scenario, slot):
+    """One top-level section of the scenario's YAML (e.g. its `controller:`), alone: an
+    override that changes nothing else."""
+    return "\n".join(_slot_lines(dump_typed(scenario), slot)).rstrip() + "\n"
+
+
 def _unset_lines(config, indent):
     """`name: null` for each optional field left unset (which a dump omits), nested
     configs' included, e.g. a Nash game's custom `weights`."""

@@ -92,6 +92,7 @@ def test_two_workers_give_the_one_worker_table(campaign_file, one_worker, tmp_pa
     assert not (tmp_path / "out" / ".parts").exists()
 
 
+@pytest.mark.wallclock
 def test_a_killed_worker_is_replaced_and_its_runs_redone(campaign_file, one_worker, tmp_path):
     from dask.distributed import Client, LocalCluster
     killed = []
@@ -124,6 +125,7 @@ def _finished_runs(out):
         return 0
 
 
+@pytest.mark.wallclock
 def test_a_killed_campaign_resumes_to_the_same_table(campaign_file, one_worker, tmp_path):
     out = tmp_path / "out"
     proc = _campaign_process(campaign_file, out)

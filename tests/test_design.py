@@ -190,7 +190,9 @@ def test_the_written_controller_section_is_what_run_reads():
     """design's controller.yaml, given to run as an override, is the designed controller."""
     r_scale, integral_weight = bd.design_of_levels(models.BAXTER.integral_levels)
     designed = NashIntegral(r_scale=list(r_scale), integral_weight=list(integral_weight))
-    scenario = apply_overrides(Scenario(), [ds.controller_yaml(designed)])
+    text = ds.controller_yaml(designed)
+    assert text.startswith("controller: !NashIntegral") and "\narm:" not in text
+    scenario = apply_overrides(Scenario(), [text])
     assert scenario.controller == designed
     np.testing.assert_array_equal(sum(scenario.controller.solve()[1].K),
                                   sum(NashIntegral().solve()[1].K))

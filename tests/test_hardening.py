@@ -112,6 +112,7 @@ def _wait_for_stage(parent, timeout=60):
     return False
 
 
+@pytest.mark.wallclock
 def test_two_runs_into_one_out_one_wins(work):
     out = work / "shared"
     first = _run_process(out, duration="100")     # long enough to outlast the second's start-up
@@ -128,6 +129,7 @@ def test_two_runs_into_one_out_one_wins(work):
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.wallclock
 def test_an_interrupted_run_leaves_nothing_behind(work, signum):
     out = work / "a" / "b" / "run"
     proc = _run_process(out)

@@ -18,6 +18,8 @@ from baxter_nash.systems.command_guard import GUARD, STALE, TORQUE
 from baxter_nash.systems.torque_interface import (HOLDING, POSITION, TORQUE as ROBOT_TORQUE,
                                                   decode_command, decode_header)
 
+pytestmark = pytest.mark.wallclock     # scripts/test.sh runs these alone
+
 N, H = 3, 0.002
 KP, KD = np.array([10.0, 20.0, 30.0]), np.array([1.0, 2.0, 3.0])
 

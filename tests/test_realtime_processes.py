@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.wallclock     # scripts/test.sh runs these alone
+
 ROOT = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-m", "baxter_nash.diagrams.cli"]
 NAMESPACE = ("ip link set lo up && ip link set lo multicast on && "

@@ -437,6 +437,7 @@ seed: 1
 """
 
 
+@pytest.mark.wallclock
 def test_ctrl_c_on_a_campaign_prints_one_line(tmp_path):
     """Also beside another Dask cluster: port 8787 (Dask's default) held by another
     process costs no warning line."""

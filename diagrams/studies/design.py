@@ -228,9 +228,9 @@ def simulated_checks(cfg, controller, say, delay_hold_s=6.0):
     margin = lin["largest_stable_command_latency_s"]
     checks = dict(without_left_out=[], twin=[], twin_floor=None)
     if margin:
-        smooth, _ = smooth_part(twin)
-        say(f"simulating the twin without {', '.join(n for n, _, _ in LEFT_OUT)} at 0.9 and "
-            f"1.1 times its {1e3 * margin:.0f} ms margin")
+        smooth, left = smooth_part(twin)
+        say(f"simulating {_linearised_loop(left)} at 0.9 and 1.1 times its "
+            f"{1e3 * margin:.0f} ms margin")
         checks["without_left_out"] = check_margin(smooth, margin, delay_hold_s)
         say("simulating the whole twin there, and at its own latency (its noise floor)")
         checks["twin"] = check_margin(twin, margin, delay_hold_s)
@@ -241,6 +241,21 @@ def simulated_checks(cfg, controller, say, delay_hold_s=6.0):
                                        largest_stable_command_latency_s=margin,
                                        spectral_radius=lin["spectral_radius"],
                                        simulated_check=checks))
+
+
+def _linearised_loop(left_out):
+    """The loop the delay margin is linearised on, in words."""
+    return f"the twin without {', '.join(left_out)}" if left_out else \
+        "the twin (nothing left out)"
+
+
+def _motion(check):
+    """How a delay check's run moved once the task ended, or why it stopped."""
+    if check["status"] != "ok":
+        return f"the run stopped before the hold: {check['status']}"
+    speeds = check["largest_speed_by_span"]
+    return (f"largest joint speed, first / last quarter of the hold: {speeds[0]:.2g} / "
+            f"{speeds[-1]:.2g} rad/s")
 
 
 def verdicts(cfg, checks):
@@ -320,9 +335,9 @@ def _box_summary(cfg):
 
 
 def controller_yaml(controller):
-    """The `controller:` section `run` reads (scenario YAML)."""
-    from baxter_nash.diagrams.config.yaml_schema import dump_typed
-    return dump_typed(Scenario(controller=controller)).split("\nworld:")[0].rstrip() + "\n"
+    """The `controller:` section `run` reads (scenario YAML), alone."""
+    from baxter_nash.diagrams.scenario import section_yaml
+    return section_yaml(Scenario(controller=controller), "controller")
 
 
 def write_outputs(report, controller, stage):
@@ -370,11 +385,9 @@ def markdown(report):
                   f"sampled loop): {1e3 * (dm['largest_stable_command_latency_s'] or 0):.0f} ms"]
         sc = dm["simulated_check"]
         for c in sc["without_left_out"]:
-            lines.append(f"- the twin without {', '.join(dm['left_out'])}, simulated at "
+            lines.append(f"- {_linearised_loop(dm['left_out'])}, simulated at "
                          f"{c['latency_s'] * 1e3:.0f} ms ({c['factor']:g} x the margin): "
-                         f"{c['verdict']} (largest joint speed, first / last quarter of the "
-                         f"hold: {c['largest_speed_by_span'][0]:.2g} / "
-                         f"{c['largest_speed_by_span'][-1]:.2g} rad/s)")
+                         f"{c['verdict']} ({_motion(c)})")
         if sc["twin_floor"]:
             lines.append(f"- the whole twin at its own latency: {max(sc['twin_floor']):.2g} rad/s "
                          "at most over the hold (its noise floor)")

@@ -6,9 +6,6 @@ collision shapes are the project's (models/baxter_left_arm.toml). Written once i
 cache (description_urdf.cache_dir) when the [arms] extra is installed.
 """
 
-import hashlib
-import os
-import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -16,7 +13,7 @@ import numpy as np
 
 from baxter_nash.models import MODELS_DIR, ModelFileError
 from baxter_nash.models import collada
-from baxter_nash.models.description_urdf import cache_dir, resolve, write_obj
+from baxter_nash.models.description_urdf import resolve, write_obj, written_once
 
 DESCRIPTION = "robots/baxter_description/urdf/baxter.urdf"
 PICTURE_VERSION = 4
@@ -112,18 +109,6 @@ def picture_urdf():
     except ModelFileError:
         return None
     ours = (MODELS_DIR / "baxter_left_arm.urdf").read_bytes()
-    key = hashlib.sha256(repr((PICTURE_VERSION, DISPLAY_CELL_M, DISPLAY_CELLS,
-                               str(data_root))).encode()
-                         + ours).hexdigest()[:16]
-    out_dir = cache_dir() / f"baxter-pictures-{key}"
-    target = out_dir / "baxter_left_arm.urdf"
-    if target.is_file():
-        return target
-    work_dir = out_dir.with_name(f".{out_dir.name}.{os.getpid()}.tmp")
-    work_dir.mkdir(parents=True, exist_ok=True)
-    _write(data_root, out_dir, work_dir)
-    try:
-        os.replace(work_dir, out_dir)
-    except OSError:             # another process wrote it first
-        shutil.rmtree(work_dir, ignore_errors=True)
-    return target
+    key = repr((PICTURE_VERSION, DISPLAY_CELL_M, DISPLAY_CELLS, str(data_root))).encode() + ours
+    return written_once("baxter-pictures", key, "baxter_left_arm.urdf",
+                        lambda work_dir, out_dir: _write(data_root, out_dir, work_dir))

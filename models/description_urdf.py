@@ -25,6 +25,29 @@ def cache_dir():
     return (Path(root) if root else Path.home() / ".cache" / "baxter-nash") / "arms"
 
 
+def written_once(name, key, filename, write):
+    """The file `filename` of the cache directory for `name` and the hash of `key` (bytes):
+    when absent, write(work_dir, final_dir) fills a private directory, which is then moved
+    into place (a concurrent writer's copy wins; a failed write leaves nothing behind)."""
+    out_dir = cache_dir() / f"{name}-{hashlib.sha256(key).hexdigest()[:16]}"
+    target = out_dir / filename
+    if target.is_file():
+        return target
+    work_dir = out_dir.with_name(f".{out_dir.name}.{os.getpid()}.tmp")
+    shutil.rmtree(work_dir, ignore_errors=True)
+    work_dir.mkdir(parents=True)
+    try:
+        write(work_dir, out_dir)
+        try:
+            os.replace(work_dir, out_dir)
+        except OSError:
+            if not target.is_file():        # not another writer's finished copy
+                raise
+    finally:
+        shutil.rmtree(work_dir, ignore_errors=True)
+    return target
+
+
 def resolve(filename, packages, base):
     """The file behind a URDF's mesh filename: package://NAME/rest through `packages`
     ({NAME: directory}), file://path, or a path relative to `base`."""
@@ -156,22 +179,14 @@ def arm_model_file(urdf, joints, packages, name):
     path of the cached file, written now if absent."""
     urdf = Path(urdf)
     source = urdf.read_bytes()
-    key = hashlib.sha256(repr((CONVERTER_VERSION, tuple(joints), name)).encode() + source)
-    out_dir = cache_dir() / f"{name}-{key.hexdigest()[:16]}"
-    target = out_dir / "arm.urdf"
-    if target.is_file():
-        return target
-    tmp = out_dir.with_name(f".{out_dir.name}.{os.getpid()}.tmp")
-    tmp.mkdir(parents=True, exist_ok=True)
-    root = ET.fromstring(source)
-    _strip(root)
-    _drop_world(root)
-    _fix_and_actuate(root, list(joints))
-    _convert_collisions(root, packages, urdf.parent, tmp, out_dir)
-    _visuals_from_collisions(root)
-    (tmp / "arm.urdf").write_text(ET.tostring(root, encoding="unicode"))
-    try:
-        os.replace(tmp, out_dir)
-    except OSError:             # another process wrote it first
-        shutil.rmtree(tmp, ignore_errors=True)
-    return target
+
+    def write(work_dir, out_dir):
+        root = ET.fromstring(source)
+        _strip(root)
+        _drop_world(root)
+        _fix_and_actuate(root, list(joints))
+        _convert_collisions(root, packages, urdf.parent, work_dir, out_dir)
+        _visuals_from_collisions(root)
+        (work_dir / "arm.urdf").write_text(ET.tostring(root, encoding="unicode"))
+    key = repr((CONVERTER_VERSION, tuple(joints), name)).encode() + source
+    return written_once(name, key, "arm.urdf", write)

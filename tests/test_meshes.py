@@ -112,3 +112,23 @@ def test_a_description_is_drawn_by_its_collision_meshes(robot):
     arm = Description(robot=robot).describe()
     text = models.model_file(arm.url).read_text()
     assert "<visual" in text and ".dae" not in text.lower() and ".stl" not in text.lower()
+
+
+def test_a_cache_entry_is_written_once_and_a_failed_write_leaves_nothing(tmp_path, monkeypatch):
+    from baxter_nash.models import description_urdf as du
+    monkeypatch.setenv("BAXTER_NASH_CACHE", str(tmp_path))
+    calls = []
+
+    def write(work_dir, out_dir):
+        calls.append(out_dir)
+        (work_dir / "x.txt").write_text("ok")
+    first = du.written_once("thing", b"key", "x.txt", write)
+    again = du.written_once("thing", b"key", "x.txt", write)
+    assert first == again and first.read_text() == "ok" and len(calls) == 1
+
+    def broken(work_dir, out_dir):
+        (work_dir / "x.txt").write_text("half")
+        raise RuntimeError("disk full")
+    with pytest.raises(RuntimeError, match="disk full"):
+        du.written_once("other", b"key", "x.txt", broken)
+    assert sorted(p.name for p in (tmp_path / "arms").iterdir()) == [first.parent.name]

@@ -1,8 +1,9 @@
 # A scenario for `baxter-nash run --config scenarios/example.yaml`.
 # Every field is optional; absent ones keep their defaults. `baxter-nash schema` prints
 # every field of a scenario with its default.
+arm: !Baxter {}          # or !Description {robot: panda} (or ur5; pip install '.[arms]'), or !Urdf {...}
 controller: !Nash        # or !InverseDynamicsPD (kp, kd per joint, or matched: {preset: ...})
-  preset: default        # paper | default
+  preset: default        # paper | default (unset: paper on Baxter, default on other arms)
   alpha: 1.0             # alpha = alpha I (eq. (3)), rad/s
   n_players: 2           # 2, or 3 with preset default
   horizon: infinite      # infinite (constant K_i) | finite (K_i(t) from the DREs)

@@ -29,7 +29,7 @@ class Baxter:
     def validate(self, prefix="arm"):
         return self
 
-    def describe(self):
+    def describe(self, gripper=False):
         return models.BAXTER
 
 
@@ -48,10 +48,11 @@ class Description:
         self.describe()
         return self
 
-    def describe(self):
+    def describe(self, gripper=False):
+        """The arm; with gripper, the arm the contact world carries its gripper on."""
         from baxter_nash.models import arms
         try:
-            return arms.described_arm(self.robot)
+            return arms.described_arm(self.robot, gripper)
         except models.ModelFileError as exc:
             raise ConfigError(str(exc)) from None
 
@@ -105,7 +106,7 @@ class Urdf:
         self.describe()
         return self
 
-    def describe(self):
+    def describe(self, gripper=False):
         from baxter_nash.models import arms
         try:
             return arms.urdf_arm(

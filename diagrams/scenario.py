@@ -64,8 +64,11 @@ class Scenario:
 
     @property
     def arm_description(self):
-        """The arm slot's models.ArmDescription."""
-        return self.arm.describe()
+        """The arm slot's models.ArmDescription (in a world with a gripper, or with the
+        gripper carried as one body, the arm that carries it)."""
+        carries = (getattr(self.world, "needs_gripper", False) or self.plant.with_gripper
+                   or self.controller_model.with_gripper)
+        return self.arm.describe(gripper=carries)
 
     @property
     def n_joints(self):

@@ -8,6 +8,7 @@ plant. The model files are generated from `baxter_left_arm.toml` by `models.gene
 from __future__ import annotations
 
 import tomllib
+import typing
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,9 +43,12 @@ class ArmDescription:
     l11: tuple
     q3: tuple                # the third player's per-joint weights
     integral_levels: tuple   # NashIntegral's default design: stiffness levels per joint
+    spring_stiffness: tuple = ()   # the maker's stock joint springs, N m / rad (Baxter's)
+    spring_damping: tuple = ()     # and their damping, N m s / rad
     root_link: str = ""      # welded to the world at `mount` ("": the URDF welds itself)
     mount: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))    # xyz (m), rpy (rad)
-    contact_gripper: bool = False   # the contact world's parallel gripper fits its flange
+    contact_gripper: bool = False   # the contact world's gripper fits its flange
+    gripper: typing.Any = None      # that gripper's GripperDescription (None: Baxter's)
     packages: tuple = ()     # (name, directory) pairs the URDF's package:// URLs need
 
     @property
@@ -78,7 +82,8 @@ def _baxter_left_arm():
         q11=_joint_column(table, "q11"), l11=_joint_column(table, "l11"),
         q3=_joint_column(table, "q3"),
         integral_levels=tuple(int(j["integral_level"]) for j in table["joint"]),
-        contact_gripper=True)
+        spring_stiffness=_joint_column(table, "spring_stiffness"),
+        spring_damping=_joint_column(table, "spring_damping"), contact_gripper=True)
 
 
 ARM = _baxter_left_arm()
@@ -279,13 +284,21 @@ def _gripper():
 GRIPPER = _gripper()
 
 
-def add_gripper(plant, arm_instance, arm=ARM, gripper=GRIPPER):
-    """The gripper (its own model instance) welded to the arm's gripper frame, its
-    fingers coupled to move symmetrically (as a parallel gripper's rack does; a coupler
-    constraint, which needs a discrete SAP plant)."""
+def gripper_of(arm):
+    """The contact world's gripper on `arm`: its own, else Baxter's on Baxter, else None."""
+    if arm.gripper is not None:
+        return arm.gripper
+    return GRIPPER if arm.contact_gripper else None
+
+
+def add_gripper(plant, arm_instance, arm=ARM, gripper=None):
+    """The gripper (its own model instance; default the arm's) welded to the arm's gripper
+    frame, its fingers coupled to move symmetrically (as a parallel gripper's rack does;
+    a coupler constraint, which needs a discrete SAP plant)."""
+    gripper = gripper or gripper_of(arm)
     path = model_file(gripper.url)
     _checked(path, "gripper")
-    instance = _parser(plant).AddModels(url=gripper.url)[0]
+    instance = _parser(plant).AddModels(str(path))[0]
     plant.WeldFrames(plant.GetFrameByName(arm.gripper_frame, arm_instance),
                      plant.GetFrameByName("gripper_base", instance))
     left, right = (plant.GetJointByName(j, instance) for j in gripper.finger_joints)
@@ -299,7 +312,7 @@ def gripper_spatial_inertia(half_opening, gripper=GRIPPER):
     from pydrake.multibody.plant import MultibodyPlant
 
     plant = MultibodyPlant(0.0)
-    instance = _parser(plant).AddModels(url=gripper.url)[0]
+    instance = _parser(plant).AddModels(str(model_file(gripper.url)))[0]
     base = plant.GetFrameByName("gripper_base", instance)
     plant.WeldFrames(plant.world_frame(), base)
     plant.Finalize()
@@ -314,7 +327,7 @@ def add_gripper_mass(plant, arm_instance, half_opening, arm=ARM):
     from pydrake.math import RigidTransform
 
     body = plant.AddRigidBody("gripper_lumped", arm_instance,
-                              gripper_spatial_inertia(half_opening))
+                              gripper_spatial_inertia(half_opening, gripper_of(arm)))
     plant.WeldFrames(plant.GetFrameByName(arm.gripper_frame, arm_instance), body.body_frame(),
                      RigidTransform())
     return body

@@ -88,9 +88,39 @@ def urdf_arm(file, joints, tool_frame, home, name="urdf", short_names=None, q11=
         packages=tuple(packages), **weights)
 
 
+def _tcp_offset(urdf, tcp_link):
+    """The tool point's offset along its parent's z (a fixed joint's origin)."""
+    joint = next(j for j in ET.parse(urdf).getroot().findall("joint")
+                 if j.find("child").get("link") == tcp_link)
+    return float(joint.find("origin").get("xyz").split()[2])
+
+
+def _with_hand(arm, table, urdf, packages):
+    """`arm` without its hand, which becomes the contact world's gripper."""
+    import dataclasses
+    from baxter_nash.models import GripperDescription
+    from baxter_nash.models.description_hand import hand_file
+    g = table["gripper"]
+    path, stroke = hand_file(urdf, g["hand_link"], g["finger_joint"], g["force_limit_n"],
+                             dict(packages), arm.name)
+    model = arm_model_file(urdf, arm.joint_names, dict(packages), arm.name, hand=g["hand_link"])
+    root = ET.parse(model).getroot()
+    _, links = _links(root, set(arm.joint_names))
+    gripper = GripperDescription(url=path.as_uri(), finger_joints=("left_finger_joint",
+                                                                   "right_finger_joint"),
+                                 tcp_offset=_tcp_offset(urdf, g["tcp_link"]), stroke=stroke,
+                                 force_limit=float(g["force_limit_n"]))
+    return dataclasses.replace(arm, url=model.as_uri(), gripper_frame=g["hand_link"],
+                               link_names=tuple(k for k, _ in links),
+                               link_coms=tuple(c for _, c in links), contact_gripper=True,
+                               gripper=gripper)
+
+
 @functools.lru_cache(maxsize=None)
-def described_arm(robot):
-    """The ArmDescription of example-robot-data's `robot` (a file of models/arms/)."""
+def described_arm(robot, gripper=False):
+    """The ArmDescription of example-robot-data's `robot` (a file of models/arms/); with
+    gripper, the arm without its hand and the hand as the contact world's gripper
+    (ModelFileError when the file describes no gripper)."""
     path = ARMS_DIR / f"{robot}.toml"
     if not path.is_file():
         raise ModelFileError(f"arm.robot: {robot!r} is not described; choose one of "
@@ -99,7 +129,7 @@ def described_arm(robot):
         table = tomllib.load(f)
     root = data_root()
     joints = table["joint"]
-    return urdf_arm(root / table["urdf"], [j["urdf_name"] for j in joints],
+    arm = urdf_arm(root / table["urdf"], [j["urdf_name"] for j in joints],
                     table["tool_frame"], [j["home"] for j in joints], name=robot,
                     short_names=[j["name"] for j in joints],
                     q11=[j["q11"] for j in joints], l11=[j["l11"] for j in joints],
@@ -107,3 +137,9 @@ def described_arm(robot):
                     integral_levels=[j["integral_level"] for j in joints],
                     mount_xyz=table["mount_xyz"],
                     mount_rpy=table["mount_rpy"], packages=((DATA_PACKAGE, str(root)),))
+    if not gripper:
+        return arm
+    if "gripper" not in table:
+        raise ModelFileError(f"world: !Contact is invalid on the arm {robot}: its description "
+                             "has no gripper; use world: !Welded {}")
+    return _with_hand(arm, table, root / table["urdf"], arm.packages)

@@ -174,9 +174,30 @@ def _strip(root):
             root.remove(child)
 
 
-def arm_model_file(urdf, joints, packages, name):
-    """The arm model (see the module docstring) of `urdf` with `joints` actuated: the
-    path of the cached file, written now if absent."""
+def _without_hand(root, hand):
+    """Every link below `hand` removed with its joints, and `hand` itself left a bare,
+    massless frame (where a separately modelled gripper is welded)."""
+    children = {}
+    for j in root.findall("joint"):
+        children.setdefault(j.find("parent").get("link"), []).append(j)
+    below, stack = set(), [hand]
+    while stack:
+        for j in children.get(stack.pop(), []):
+            below.add(j.find("child").get("link"))
+            stack.append(j.find("child").get("link"))
+            root.remove(j)
+    for link in root.findall("link"):
+        if link.get("name") in below:
+            root.remove(link)
+        elif link.get("name") == hand:
+            for child in list(link):
+                link.remove(child)
+
+
+def arm_model_file(urdf, joints, packages, name, hand=None):
+    """The arm model (see the module docstring) of `urdf` with `joints` actuated (and
+    with `hand` a bare frame, everything below it removed): the path of the cached file,
+    written now if absent."""
     urdf = Path(urdf)
     source = urdf.read_bytes()
 
@@ -184,9 +205,11 @@ def arm_model_file(urdf, joints, packages, name):
         root = ET.fromstring(source)
         _strip(root)
         _drop_world(root)
+        if hand:
+            _without_hand(root, hand)
         _fix_and_actuate(root, list(joints))
         _convert_collisions(root, packages, urdf.parent, work_dir, out_dir)
         _visuals_from_collisions(root)
         (work_dir / "arm.urdf").write_text(ET.tostring(root, encoding="unicode"))
-    key = repr((CONVERTER_VERSION, tuple(joints), name)).encode() + source
+    key = repr((CONVERTER_VERSION, tuple(joints), name, hand)).encode() + source
     return written_once(name, key, "arm.urdf", write)

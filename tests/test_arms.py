@@ -4,6 +4,7 @@ controllers."""
 
 import os
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from baxter_nash.diagrams.controllers import InverseDynamicsPD, NashIntegral
 from baxter_nash.diagrams.scenario import load_scenario_text
 from baxter_nash.diagrams.stability.report import stability_report
 
+ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = ("panda", "ur5")
 TOLERANCE_RAD = 0.0087          # the robustness campaigns' tolerance (0.5 deg)
 
@@ -129,12 +131,17 @@ def test_nash_integral_holds_at_the_corners_of_the_box(robot, mass_scale, payloa
     assert run.status.ok and final <= TOLERANCE_RAD
 
 
-def test_the_papers_preset_and_the_contact_gripper_are_baxters(robot):
+def test_the_papers_preset_is_baxters_and_the_contact_world_needs_a_hand(robot):
     with pytest.raises(ConfigError, match=r"controller.preset: 'paper' .*Baxter"):
         Scenario(arm=Description(robot=robot), controller=Nash(preset="paper")).validate()
-    with pytest.raises(ConfigError, match=r"world: !Contact is invalid on the arm"):
-        load_scenario_text(f"arm: !Description {{robot: {robot}}}\nworld: !Contact {{}}\n"
-                           "plant_config: {time_step: 0.001}\n")
+    contact = (f"arm: !Description {{robot: {robot}}}\nworld: !Contact {{}}\n"
+               "plant_config: {time_step: 0.001}\n")
+    if robot == "ur5":
+        with pytest.raises(ConfigError, match=r"world: !Contact is invalid on the arm ur5"):
+            load_scenario_text(contact)
+    else:
+        arm = load_scenario_text(contact).arm_description
+        assert arm.gripper_frame == "panda_hand" and "panda_leftfinger" not in arm.link_names
     # The unset preset plays the arm's own default game; on Baxter, the paper's.
     panda = Description(robot=robot).describe()
     assert Nash().preset_for(panda) == "default" and Nash().preset_for(models.BAXTER) == "paper"
@@ -185,3 +192,32 @@ def test_baxters_links_are_rethinks_own_description():
         np.testing.assert_allclose(com, link["com"], atol=1e-12)
         for key, value in inertial.find("inertia").attrib.items():
             assert float(value) == pytest.approx(link["inertia"][key], abs=1e-12)
+
+
+def test_rethinks_joint_springs_are_refused_on_another_arm(robot):
+    from baxter_nash.diagrams.controllers import PDGravity
+    with pytest.raises(ConfigError, match=r"controller.gains: 'rethink' is invalid on the arm"):
+        Scenario(arm=Description(robot=robot), controller=PDGravity()).validate()
+    Scenario(arm=Description(robot=robot), controller=PDGravity(gains="matched")).validate()
+
+
+def test_the_panda_does_the_pick_and_place_with_its_own_hand(measured):
+    """The main job on the Panda: its hand (the description's hand and fingers, pads on
+    their grasping faces) grasps the block by contact, carries it over the obstacle and
+    sets it down on the marker."""
+    _extra()
+    from baxter_nash.diagrams.scenario import load_scenario
+    from baxter_nash.models import arms
+    root = ET.parse(arms.data_root() / "robots/panda_description/urdf/panda.urdf").getroot()
+    masses = {k.get("name"): float(k.find("inertial/mass").get("value"))
+              for k in root.findall("link") if k.find("inertial") is not None}
+    run = diagrams.simulate(load_scenario(ROOT / "scenarios" / "panda_pick_and_place.yaml"))
+    plant, gripper = run.loop.plant, run.loop.world_parts.gripper
+    # The gripper is the description's hand: its bodies' masses are the file's.
+    assert plant.CalcTotalMass(plant.CreateDefaultContext(), [gripper]) == pytest.approx(
+        masses["panda_hand"] + masses["panda_leftfinger"] + masses["panda_rightfinger"])
+    block = run.metrics["block"]
+    measured("panda, its own hand: block's distance from the marker (m)",
+             block["distance_to_marker_m"])
+    assert run.status.ok and block["grasped"] and not block["block_dropped"]
+    assert not block["touched_obstacle"] and block["distance_to_marker_m"] < 0.01

@@ -12,7 +12,6 @@ from baxter_nash.diagrams import (ArmDeviation, InverseDynamicsPD, Nash, NashInt
                                   Scenario, TeamLQR)
 from baxter_nash.diagrams import cli
 from baxter_nash.diagrams.studies import compare
-from baxter_nash.diagrams.controllers import pd_gravity
 
 HEAVY = ArmDeviation(mass_scale=1.2, payload_kg=1.0)
 
@@ -60,14 +59,15 @@ def test_the_paper_law_sags_on_a_heavier_arm_and_nash_integrals_game_is_certifie
 
 
 def test_pd_gravity_is_the_stock_springs_law():
-    assert tuple(pd_gravity.RETHINK_STIFFNESS) == (10.0, 15.0, 5.0, 5.0, 3.0, 2.0, 1.5)
+    assert models.BAXTER.spring_stiffness == (10.0, 15.0, 5.0, 5.0, 3.0, 2.0, 1.5)
+    assert models.BAXTER.spring_damping == (0.1,) * 7
     run = diagrams.simulate(Scenario(controller=PDGravity(gains="rethink"), duration=4.0))
     plant = run.loop.plant
     ctx = plant.CreateDefaultContext()
     for k in (50, 200, 350):
         plant.SetPositionsAndVelocities(ctx, np.concatenate([run.q[k], run.v[k]]))
         g = -plant.CalcGravityGeneralizedForces(ctx)
-        ref = (np.array(pd_gravity.RETHINK_STIFFNESS) * (run.q_des[k] - run.q[k])
+        ref = (np.array(models.BAXTER.spring_stiffness) * (run.q_des[k] - run.q[k])
                + 0.1 * (run.v_des[k] - run.v[k]) + g)
         np.testing.assert_allclose(run.tau[k], ref, rtol=1e-9, atol=1e-9)
     matched = PDGravity(gains="matched")

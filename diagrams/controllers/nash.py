@@ -146,9 +146,8 @@ class Nash(GameController):
             return self
         preset = self.preset_for(arm)
         if preset == "paper" and not arm.is_baxter:
-            fail(f"{prefix}.preset", preset, f"the paper's weights are Baxter's seven "
-                 f"joints'; on {arm.name} write preset: default (its own weights) or give "
-                 "weights")
+            fail(f"{prefix}.preset", preset, f"the paper's weights are Baxter's; on "
+                 f"{arm.name} write preset: default (its own weights) or give weights")
         if self.n_players == 3 and preset != "default":
             fail(f"{prefix}.n_players", self.n_players, "3 players exist only for preset "
                  "'default'")

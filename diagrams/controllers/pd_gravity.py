@@ -16,10 +16,6 @@ from baxter_nash.diagrams.controllers.base import ControllerOutputs, pd_design
 from baxter_nash.diagrams.config.validators import check_gains
 from baxter_nash.diagrams.controllers.nash import Nash, validate_borrowed_game
 
-# Rethink's baxter_examples cfg/JointSpringsExample.cfg (../shared/reference), per joint
-# S0 ... W2 of Baxter's arm.
-RETHINK_STIFFNESS = (10.0, 15.0, 5.0, 5.0, 3.0, 2.0, 1.5)     # N m / rad
-RETHINK_DAMPING = (0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1)        # N m s / rad
 GAINS = ("rethink", "matched", "given")
 
 
@@ -27,7 +23,8 @@ GAINS = ("rethink", "matched", "given")
 class PDGravity:
     """tau = kp (q_des - q) + kd (v_des - v) (+ g(q) when the robot does not add it).
 
-    gains: "rethink" (the stiffness and damping of Rethink's torque example),
+    gains: "rethink" (the stiffness and damping of Rethink's torque example, Baxter's
+    description's spring_stiffness and spring_damping),
     "matched" (per joint, the bandwidth of `matched`'s Nash gains at the home posture:
     kp = M_kk (K_a + K_b alpha)_k, kd = M_kk K_b,k), or "given" (kp, kd in N m / rad
     and N m s / rad). No feedforward: the stock behaviour is a spring to q_des.
@@ -51,12 +48,12 @@ class PDGravity:
                               "to give kp and kd")
         if self.gains == "matched":
             validate_borrowed_game(self.matched, f"{prefix}.matched", "PDGravity", n_joints)
-        if self.gains == "rethink" and n != len(RETHINK_STIFFNESS):
-            raise ConfigError(f"{prefix}.gains: 'rethink' is invalid for an arm of {n} joints; "
-                              "Rethink's gains are Baxter's seven; use matched or given")
         return self
 
     def validate_arm(self, prefix, arm):
+        if self.gains == "rethink" and not arm.spring_stiffness:
+            raise ConfigError(f"{prefix}.gains: 'rethink' is invalid on the arm {arm.name}; "
+                              "Rethink's joint springs are Baxter's; use matched or given")
         if self.gains == "matched":
             self.matched.validate_arm(f"{prefix}.matched", arm)
         return self
@@ -64,7 +61,7 @@ class PDGravity:
     def joint_gains(self, model, duration=24.0, arm=models.BAXTER):
         """(kp, kd) in N m / rad and N m s / rad."""
         if self.gains == "rethink":
-            return np.array(RETHINK_STIFFNESS), np.array(RETHINK_DAMPING)
+            return np.array(arm.spring_stiffness), np.array(arm.spring_damping)
         if self.gains == "given":
             return np.asarray(self.kp, dtype=float), np.asarray(self.kd, dtype=float)
         kp, kd = self.matched.equivalent_pd(duration, arm)

@@ -158,8 +158,8 @@ PLAN_CHECK_DT = 0.01           # s between the plan's clearance checks
 def plan_inputs(scenario):
     """The arguments of plan_pick_and_place for the scenario's world and arm (the contact
     world grasps at the gripper's grasp point and dwells for the fingers)."""
-    return (*scenario.world.plan_inputs(scenario.trajectory_duration), PLAN_CHECK_DT,
-            scenario.arm_description)
+    arm = scenario.arm_description
+    return (*scenario.world.plan_inputs(scenario.trajectory_duration, arm), PLAN_CHECK_DT, arm)
 
 
 def scenario_plan(scenario):
@@ -244,7 +244,7 @@ def build_closed_loop(scenario: Scenario, trajectory=None, meshcat=None, log=Tru
     outputs = scenario.controller.add_to(builder, inputs)
     check_gravity(scenario, outputs)
     command = world.command_with_task(builder, outputs.torque, state, arm_models.with_gravity,
-                                      plan)
+                                      plan, arm)
     applied = actuate(builder, hardware, command, parts)
     logs = {"state": state, "tau": outputs.torque, **outputs.logs, **hardware.logs,
             **world.add_task(builder, parts, plan, scenario.plant_config.time_step)}

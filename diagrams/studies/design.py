@@ -204,7 +204,7 @@ def simulated_checks(cfg, controller, say, delay_hold_s=6.0):
     after settling, peak torque), and the twin's delay margin (Drake's linearisation)
     simulated at 0.9 and 1.1 times it."""
     from baxter_nash.diagrams.run.simulate import ideal_of, simulate
-    from baxter_nash.diagrams.stability.sampled import LEFT_OUT, linearize_twin, smooth_part
+    from baxter_nash.diagrams.stability.sampled import linearize_twin, smooth_part
     from baxter_nash.diagrams.stability.delay_check import check_margin, motion_after_task
     box = cfg.design
     ideal = dataclasses.replace(ideal_of(cfg.base), controller=controller)

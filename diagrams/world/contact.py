@@ -55,9 +55,8 @@ class Grasp:
     drop_distance_m: float = 0.02
     place_tolerance_m: float = 0.01
 
-    def validate(self, prefix="grasp"):
-        check_number(f"{prefix}.finger_force_n", self.finger_force_n, 0.0,
-                     models.GRIPPER.force_limit)
+    def validate(self, prefix="grasp", force_limit=models.GRIPPER.force_limit):
+        check_number(f"{prefix}.finger_force_n", self.finger_force_n, 0.0, force_limit)
         check_bool(f"{prefix}.payload_known", self.payload_known)
         check_number(f"{prefix}.dwell_s", self.dwell_s, 0.2, 10.0, low_open=False)
         check_number(f"{prefix}.hold_after_lift_s", self.hold_after_lift_s, 0.0, 30.0,
@@ -86,7 +85,7 @@ def add_contact_world(builder, scenario):
     true_arm = dataclasses.replace(scenario.plant, with_gripper=False)   # the real one below
     arm = add_arm(plant, true_arm, scenario.seed, TRUE_ARM_STREAM,
                   description=scenario.arm_description, pictures=True)
-    gripper = models.add_gripper(plant, arm)
+    gripper = models.add_gripper(plant, arm, scenario.arm_description)
     scn = models.add_contact_scene(plant)
     plant.Finalize()
     _filter_self_collisions(plant, scene_graph, [arm, gripper])
@@ -124,12 +123,12 @@ def add_gripper_driver(builder, world, plan, force):
     return clip.get_output_port()
 
 
-def add_known_payload(builder, command, state, model, plan):
+def add_known_payload(builder, command, state, model, plan, frame):
     """command + the block's weight on the controller's model, from the lift to the
     place (the controller knows the block once it has it). `model` must outlive the
     diagram: the loop's controller models are owned by it."""
     payload = builder.AddNamedSystem("known_payload", KnownPayload(
-        model, models.ARM.gripper_frame, [0.0, 0.0, plan.tcp_offset], scene.BLOCK_MASS,
+        model, frame, [0.0, 0.0, plan.tcp_offset], scene.BLOCK_MASS,
         plan.grasp_end, plan.release_time))
     builder.Connect(state, payload.state)
     total = builder.AddNamedSystem("command_with_payload", Adder(2, command.size()))
@@ -156,10 +155,10 @@ def contact_log_ports(world, record: OutputPort):
             "contact_record": record}
 
 
-def _poses(plant, arm, block_positions, arm_positions, tcp_offset):
+def _poses(plant, arm, frame_name, block_positions, arm_positions, tcp_offset):
     """World poses of the grasp point and of the block at each logged sample."""
     ctx = plant.CreateDefaultContext()
-    frame = plant.GetFrameByName(models.ARM.gripper_frame, arm)
+    frame = plant.GetFrameByName(frame_name, arm)
     tcp = RigidTransform([0.0, 0.0, tcp_offset])
     X_WT, X_WB = [], []
     for q, b in zip(arm_positions, block_positions):
@@ -200,7 +199,8 @@ def contact_metrics(result):
     """The block's fate (README, "metrics.json" contact keys)."""
     loop, s = result.loop, result.series
     plan = loop.plan
-    X_WT, X_WB = _poses(loop.plant, loop.arm, s["block_state"][:, :7], result.q, plan.tcp_offset)
+    X_WT, X_WB = _poses(loop.plant, loop.arm, loop.world_parts.description.gripper_frame,
+                        s["block_state"][:, :7], result.q, plan.tcp_offset)
     final = X_WB[-1]
     record = s["contact_record"][-1]
     place = np.array(scene.PLACE_XY)
@@ -259,7 +259,7 @@ class Contact:
         if not arm.contact_gripper:
             raise ConfigError(f"world: !Contact is invalid on the arm {arm.name}: the contact "
                               "world's parallel gripper is Baxter's; use world: !Welded {}")
-        self.grasp.validate("world.grasp")
+        self.grasp.validate("world.grasp", models.gripper_of(arm).force_limit)
         if not scenario.plant_config.time_step:
             raise ConfigError("plant_config.time_step: 0.0 is invalid for world: !Contact; "
                               "the contact world is a discrete plant (SAP), e.g. 0.001")
@@ -270,21 +270,24 @@ class Contact:
         """The controller's model carries the gripper as one body, fingers on the block."""
         return carry_opening()
 
-    def plan_inputs(self, trajectory_duration):
+    def plan_inputs(self, trajectory_duration, arm):
         """The arguments of loop.task.plan_pick_and_place: the grasp point beyond the
         gripper frame, and the dwells for the fingers."""
         g = self.grasp
-        return (float(trajectory_duration), models.GRIPPER.tcp_offset, float(g.dwell_s),
+        return (float(trajectory_duration), models.gripper_of(arm).tcp_offset,
+                float(g.dwell_s),
                 float(g.hold_after_lift_s))
 
     def add_to(self, builder, scenario):
         return add_contact_world(builder, scenario)
 
-    def command_with_task(self, builder, command, state, model, plan):
+    needs_gripper = True          # the arm the scenario describes carries a gripper here
+
+    def command_with_task(self, builder, command, state, model, plan, arm):
         """The command plus the block's weight once carried, when the controller knows it."""
         if not self.grasp.payload_known or plan is None:
             return command
-        return add_known_payload(builder, command, state, model, plan)
+        return add_known_payload(builder, command, state, model, plan, arm.gripper_frame)
 
     def add_task(self, builder, parts, plan, grasp_period):
         """The fingers' driver and the contact monitor; the ports they log."""

@@ -62,7 +62,9 @@ class Welded:
     def validate(self, scenario):
         return self
 
-    def plan_inputs(self, trajectory_duration):
+    needs_gripper = False
+
+    def plan_inputs(self, trajectory_duration, arm):
         """The arguments of loop.task.plan_pick_and_place for this world: the grasp point
         at the arm's tool frame, no dwells."""
         return (float(trajectory_duration), 0.0, 0.0, 0.0)
@@ -70,7 +72,7 @@ class Welded:
     def add_to(self, builder, scenario, geometry=False):
         return add_welded_world(builder, scenario, geometry)
 
-    def command_with_task(self, builder, command, state, model, plan):
+    def command_with_task(self, builder, command, state, model, plan, arm):
         """The controller's command as the task adjusts it (nothing here)."""
         return command
 

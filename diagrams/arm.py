@@ -110,13 +110,18 @@ class Urdf:
         from baxter_nash.models import arms
         try:
             return arms.urdf_arm(
-                Path(self.file).resolve(), list(self.joints), self.tool_frame, self.home,
-                name=f"urdf-{Path(self.file).stem}", short_names=self.short_names,
-                q11=self.q11, l11=self.l11, q3=self.q3, integral_levels=self.integral_levels,
-                mount_xyz=self.mount_xyz,
-                mount_rpy=self.mount_rpy, packages=tuple(sorted(self.packages.items())))
+                Path(self.file).resolve(), tuple(self.joints), self.tool_frame,
+                tuple(self.home), name=f"urdf-{Path(self.file).stem}",
+                short_names=_tuple(self.short_names), q11=_tuple(self.q11),
+                l11=_tuple(self.l11), q3=_tuple(self.q3),
+                integral_levels=_tuple(self.integral_levels), mount_xyz=tuple(self.mount_xyz),
+                mount_rpy=tuple(self.mount_rpy), packages=tuple(sorted(self.packages.items())))
         except (ValueError, OSError, models.ModelFileError) as exc:
             raise ConfigError(f"arm: {self.file}: {exc}") from None
+
+
+def _tuple(values):
+    return None if values is None else tuple(values)
 
 
 ARMS = (Baxter, Description, Urdf)

@@ -65,10 +65,12 @@ def _links(root, joints):
     return base, out
 
 
+@functools.lru_cache(maxsize=32)
 def urdf_arm(file, joints, tool_frame, home, name="urdf", short_names=None, q11=None,
              l11=None, q3=None, integral_levels=None, mount_xyz=(0.0, 0.0, 0.0),
              mount_rpy=(0.0, 0.0, 0.0), packages=()):
-    """The ArmDescription of a URDF with `joints` actuated (see the module docstring);
+    """The ArmDescription of a URDF with `joints` actuated (see the module docstring;
+    every argument hashable, the description cached by them);
     per-joint weights and levels absent are Baxter's medians (MEDIAN_WEIGHTS,
     MEDIAN_INTEGRAL_LEVEL)."""
     model = arm_model_file(file, joints, dict(packages), name)
@@ -129,14 +131,14 @@ def described_arm(robot, gripper=False):
         table = tomllib.load(f)
     root = data_root()
     joints = table["joint"]
-    arm = urdf_arm(root / table["urdf"], [j["urdf_name"] for j in joints],
-                    table["tool_frame"], [j["home"] for j in joints], name=robot,
-                    short_names=[j["name"] for j in joints],
-                    q11=[j["q11"] for j in joints], l11=[j["l11"] for j in joints],
-                    q3=[j["q3"] for j in joints],
-                    integral_levels=[j["integral_level"] for j in joints],
-                    mount_xyz=table["mount_xyz"],
-                    mount_rpy=table["mount_rpy"], packages=((DATA_PACKAGE, str(root)),))
+
+    def column(key):
+        return tuple(j[key] for j in joints)
+    arm = urdf_arm(root / table["urdf"], column("urdf_name"), table["tool_frame"],
+                   column("home"), name=robot, short_names=column("name"), q11=column("q11"),
+                   l11=column("l11"), q3=column("q3"), integral_levels=column("integral_level"),
+                   mount_xyz=tuple(table["mount_xyz"]), mount_rpy=tuple(table["mount_rpy"]),
+                   packages=((DATA_PACKAGE, str(root)),))
     if not gripper:
         return arm
     if "gripper" not in table:

@@ -15,7 +15,7 @@ from baxter_nash.models import generate
 from baxter_nash.models.description_urdf import (_convert_collisions, _visuals_from_collisions,
                                                  written_once)
 
-HAND_VERSION = 1
+HAND_VERSION = 2
 DRAKE_NS = "http://drake.mit.edu"
 ET.register_namespace("drake", DRAKE_NS)
 FINGER_VELOCITY = 0.2          # m/s, each finger's speed limit
@@ -26,8 +26,8 @@ def _floats(text, default="0 0 0"):
 
 
 def _grasping_face(finger):
-    """(x half-width, z half-height, face y, centre z) of the finger's collision box
-    nearest the tool point (the largest z)."""
+    """(x half-width, z half-height, face y, centre z, thickness along y) of the finger's
+    collision box nearest the tool point (the largest z)."""
     boxes = []
     for c in finger.findall("collision"):
         box = c.find("geometry/box")
@@ -36,11 +36,11 @@ def _grasping_face(finger):
             xyz = _floats(origin.get("xyz") if origin is not None else None)
             boxes.append((xyz, _floats(box.get("size"))))
     xyz, size = max(boxes, key=lambda b: b[0][2])
-    return size[0] / 2, size[2] / 2, xyz[1] - size[1] / 2, xyz[2]
+    return size[0] / 2, size[2] / 2, xyz[1] - size[1] / 2, xyz[2], size[1]
 
 
 def _pads(name, face, sign):
-    hx, hz, face_y, cz = face
+    hx, hz, face_y, cz, _ = face
     r = generate.PAD_RADIUS
     out = []
     for k, (px, pz) in enumerate([(sx * (hx - r), cz + sz * (hz - r))
@@ -58,10 +58,12 @@ def _pads(name, face, sign):
 def _finger_link(name, source, face, sign):
     link = ET.Element("link", name=name)
     link.append(source.find("inertial"))
-    hx, hz, face_y, cz = face
+    hx, hz, face_y, cz, thick = face
     v = ET.SubElement(link, "visual")
-    ET.SubElement(v, "origin", xyz=f"0 {sign * (face_y + 0.0076):.9g} {cz:.9g}", rpy="0 0 0")
-    ET.SubElement(ET.SubElement(v, "geometry"), "box", size=f"{2 * hx:.9g} 0.0152 {2 * hz:.9g}")
+    ET.SubElement(v, "origin", xyz=f"0 {sign * (face_y + thick / 2):.9g} {cz:.9g}",
+                  rpy="0 0 0")
+    ET.SubElement(ET.SubElement(v, "geometry"), "box",
+                  size=f"{2 * hx:.9g} {thick:.9g} {2 * hz:.9g}")
     ET.SubElement(v, "material", name="finger_grey")
     for pad in _pads(name, face, sign):
         link.append(pad)

@@ -18,6 +18,7 @@ from baxter_nash.analysis.equilibria import find_equilibria
 from baxter_nash.analysis.lq_game import LQGame
 from baxter_nash.analysis.lyapunov import lyapunov_iterations, team_start
 from baxter_nash.analysis.newton import newton
+from baxter_nash.analysis.subgames import solve_subgames, split
 from baxter_nash.analysis.threads import small_matrices
 from baxter_nash.analysis.solution import (NashSolution, NashSolveError, SolverAttemptError,
                                            accept_solution)
@@ -62,6 +63,14 @@ class _Strategies:
             self.attempts.append(str(failure))
             return None
 
+    def subgames(self):
+        parts = split(self.game)
+        if parts is None:
+            return None
+        label = f"newton on {parts.count} independent subgames from their team start"
+        return self._run(label, lambda: solve_subgames(self.game, parts, self.tol,
+                                                       self.max_iter or 100, label))
+
     def start(self):
         X = team_start(self.game)
         if X is None:
@@ -99,7 +108,8 @@ class _Strategies:
 
 def _auto(s, initial):
     sol = s.newton(initial, "newton from initial") if initial is not None else None
-    P0 = None
+    if sol is None and initial is None:
+        sol = s.subgames()
     if sol is None:
         P0 = s.start()
         if P0 is not None:
@@ -120,7 +130,10 @@ def solve_nash_care(game: LQGame, method="auto", initial=None, tol=1e-12, max_it
                  of the previous iterate; polished by Newton once close.
       "dre"      the paper's way: integrate the coupled DREs backward from P(T) = 0 to
                  steady state, then polish with Newton to `tol`.
-      "auto"     Newton from `initial` if given; else Newton from the team start; else
+      "auto"     Newton from `initial` if given; else, on a game that splits into
+                 independent subgames of one size (the presets' games split per joint),
+                 Newton from the team start on all of them at once
+                 (`analysis.subgames`); else Newton from the team start; else
                  Lyapunov iterations then Newton; else the DRE limit; else a multi-start
                  search (`find_equilibria`). The first stabilising answer wins.
 

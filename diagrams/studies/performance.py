@@ -356,13 +356,18 @@ def solve_under_load(game, solves=50, busy=2):
 
 def nash_solve(repeats=40):
     """The paper game's Nash solve against Drake's LQR on the same 14 states (median
-    ms, interleaved) and under load (`solve_under_load`)."""
+    ms, interleaved) and under load (`solve_under_load`). The game splits per joint
+    (analysis.subgames); the whole game's Newton solve, the path of a game that does
+    not split, is timed beside it."""
     from baxter_nash.analysis import bench, games, solve_nash_care
     game = games.paper_game(quiet=True)
-    nash_ms, lqr_ms = (1e3 * t for t in bench.interleaved_medians(
-        [lambda: solve_nash_care(game), bench.lqr_reference(game)], repeats))
+    nash_ms, whole_ms, lqr_ms = (1e3 * t for t in bench.interleaved_medians(
+        [lambda: solve_nash_care(game), lambda: solve_nash_care(game, method="newton"),
+         bench.lqr_reference(game)], repeats))
+    solution = solve_nash_care(game)
     return {"nash_median_ms": nash_ms, "lqr_median_ms": lqr_ms, "ratio": nash_ms / lqr_ms,
-            "iterations": solve_nash_care(game).iterations,
+            "iterations": solution.iterations, "path": solution.attempts[-1],
+            "whole_game_newton": {"median_ms": whole_ms, "ratio": whole_ms / lqr_ms},
             "under_two_busy_processes": solve_under_load(game)}
 
 

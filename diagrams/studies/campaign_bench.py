@@ -2,6 +2,7 @@
 workers, the parallel efficiency, and the per-run overhead against bare `simulate` calls
 of the same scenarios in one process."""
 
+import statistics
 import tempfile
 import time
 import warnings
@@ -35,36 +36,55 @@ def bare_seconds_per_run(plan):
     runs = plan.runs()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IndefiniteWeightWarning)
-        simulate(runs[0].scenario)                       # warm: imports, plan, caches
         start = time.perf_counter()
         for run in runs:
             simulate(run.scenario)
     return (time.perf_counter() - start) / len(runs)
 
 
-def bench_campaign(runs=32, duration=4.0, workers=(1, 2)):
-    """Runs per second per worker count (the cluster's start, its workers' imports
-    included, timed apart: the campaign then runs on the started cluster), the
-    parallel efficiency of the largest count, and the per-run overhead against bare
-    `simulate` calls in one process."""
-    out = {"runs": runs, "duration_s": duration, "workers": {}}
+def _campaign_on_new_cluster(plan, workers, out):
+    """(cluster start s, campaign s): a campaign on a LocalCluster started for it (its
+    start, and its workers' imports and warm run, timed apart)."""
+    start = time.perf_counter()
+    with dask_client(workers) as client:
+        started = time.perf_counter()
+        run_campaign(plan, out, client=client)
+        return started - start, time.perf_counter() - started
+
+
+def bench_campaign(runs=32, duration=4.0, rounds=3):
+    """A campaign of `runs` runs on one and on two local workers against the same runs
+    as bare `simulate` calls in this process, in `rounds` interleaved rounds: this
+    machine's speed drifts by up to 2x within minutes, so phases timed one after the
+    other compare different machines. Each campaign runs on a cluster started for it
+    and closed after it, so that no idle cluster shares the bare runs' process. Per
+    round: the per-run overhead of one worker against the bare runs and the parallel
+    efficiency of two workers against one; the figures are the medians over rounds."""
+    from baxter_nash.analysis import IndefiniteWeightWarning
+    from baxter_nash.diagrams.run.simulate import simulate
+    out = {"runs": runs, "duration_s": duration, "rounds": rounds}
+    rows, starts = [], {1: [], 2: []}
     with tempfile.TemporaryDirectory() as tmp:
         plan = _plan(runs, duration, tmp)
-        bare = bare_seconds_per_run(plan)
-        for w in workers:
-            start = time.perf_counter()
-            with dask_client(w) as client:
-                start_s = time.perf_counter() - start
-                t0 = time.perf_counter()
-                run_campaign(plan, Path(tmp) / f"w{w}", client=client)
-                wall = time.perf_counter() - t0
-            out["workers"][w] = dict(campaign_s=wall, cluster_start_s=start_s,
-                                     runs_per_s=runs / wall)
-    one, most = out["workers"][workers[0]], out["workers"][workers[-1]]
-    out["bare_simulate_s_per_run"] = bare
-    out["campaign_s_per_run_one_worker"] = one["campaign_s"] / runs
-    out["overhead_s_per_run"] = out["campaign_s_per_run_one_worker"] - bare
-    out["overhead_fraction_of_bare_run"] = out["overhead_s_per_run"] / bare
-    out["parallel_efficiency"] = most["runs_per_s"] / (workers[-1] / workers[0]
-                                                        * one["runs_per_s"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IndefiniteWeightWarning)
+            simulate(plan.runs()[0].scenario)          # warm: imports, plan, caches
+        for r in range(rounds):
+            bare = bare_seconds_per_run(plan)
+            per_run = {}
+            for w in (1, 2):
+                start_s, wall = _campaign_on_new_cluster(plan, w, Path(tmp) / f"w{w}r{r}")
+                starts[w].append(start_s)
+                per_run[w] = wall / runs
+            rows.append({"bare_simulate_s_per_run": bare, "one_worker_s_per_run": per_run[1],
+                         "two_workers_s_per_run": per_run[2],
+                         "overhead_fraction_of_bare_run": per_run[1] / bare - 1.0,
+                         "parallel_efficiency": per_run[1] / (2.0 * per_run[2])})
+    out["by_round"] = rows
+    for key in rows[0]:
+        out[key] = statistics.median(row[key] for row in rows)
+    out["overhead_s_per_run"] = out["one_worker_s_per_run"] - out["bare_simulate_s_per_run"]
+    out["workers"] = {w: {"cluster_start_s": statistics.median(starts[w]),
+                          "runs_per_s": 1.0 / out[k]}
+                      for w, k in ((1, "one_worker_s_per_run"), (2, "two_workers_s_per_run"))}
     return out

@@ -7,20 +7,20 @@ hardware slot), the desired trajectory red dashed.
 
 from __future__ import annotations
 
+import weakref
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.layout_engine import PlaceHolderLayoutEngine  # noqa: E402
 import numpy as np  # noqa: E402
-
 
 from baxter_nash.diagrams.controllers import label_of  # noqa: E402
 from baxter_nash.diagrams.run.metrics import applied_torque  # noqa: E402
 
 EXPERIMENTAL, SIMULATED, DESIRED = "tab:blue", "tab:green", "tab:red"
+_FIXED_MARGINS = weakref.WeakSet()     # figures whose margins _joint_panels set
 
 
 def _joint_panels(title, ylabel, names):
@@ -33,10 +33,10 @@ def _joint_panels(title, ylabel, names):
     # Fixed margins for this fixed grid: a tight layout measures every tick label again
     # (half a second a figure, most of a short run's wall time).
     height = 2.5 * rows
+    # (Not a layout engine either: with one, savefig lays every text out twice.)
     fig.subplots_adjust(left=0.08, right=0.985, top=1 - 0.85 / height, bottom=0.5 / height,
                         hspace=0.55, wspace=0.2)
-    fig.set_layout_engine(PlaceHolderLayoutEngine(adjust_compatible=True,
-                                                  colorbar_gridspec=True))
+    _FIXED_MARGINS.add(fig)
     axes = axes.ravel()
     for ax in axes[n:]:
         ax.axis("off")
@@ -174,8 +174,9 @@ def coincident(w, rel_tol=1e-6):
 
 
 def _save(fig, path):
-    """Write the figure (laid out tightly unless its layout was set) and close it."""
-    if fig.get_layout_engine() is None:
+    """Write the figure (laid out tightly unless its layout was set, or its margins
+    fixed by `_joint_panels`) and close it."""
+    if fig.get_layout_engine() is None and fig not in _FIXED_MARGINS:
         fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

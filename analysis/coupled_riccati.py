@@ -108,8 +108,6 @@ class _Strategies:
 
 def _auto(s, initial):
     sol = s.newton(initial, "newton from initial") if initial is not None else None
-    if sol is None and initial is None:
-        sol = s.subgames()
     if sol is None:
         P0 = s.start()
         if P0 is not None:
@@ -118,7 +116,6 @@ def _auto(s, initial):
     return sol or s.dre("dre") or s.search()
 
 
-@small_matrices
 def solve_nash_care(game: LQGame, method="auto", initial=None, tol=1e-12, max_iter=None):
     """Stabilising solution of the coupled AREs (spec section 3).
 
@@ -149,15 +146,25 @@ def solve_nash_care(game: LQGame, method="auto", initial=None, tol=1e-12, max_it
     """
     initial = _check_arguments(game, method, initial, tol, max_iter)
     s = _Strategies(game, tol, max_iter)
-    if method == "dre":
-        sol = s.dre("dre")
-    elif method == "auto":
-        sol = _auto(s, initial)
-    else:
-        P0 = initial if initial is not None else s.start()
-        run = s.newton if method == "newton" else s.lyapunov
-        sol = run(P0, method) if P0 is not None else None
+    sol = s.subgames() if method == "auto" and initial is None else None
+    if sol is None:
+        sol = _solve_whole(s, method, initial)
     if sol is None:
         raise NashSolveError(f"solve_nash_care(method={method!r}): no stabilising solution "
                              "of the coupled AREs was reached", s.attempts)
     return sol
+
+
+@small_matrices
+def _solve_whole(s, method, initial):
+    """The strategies on the whole game, on one BLAS thread (`analysis.threads`: its
+    dense Newton system, 210 unknowns for the paper game, gains nothing from a second
+    thread and waits for it under load; the subgames' stacks are too small for BLAS to
+    thread)."""
+    if method == "dre":
+        return s.dre("dre")
+    if method == "auto":
+        return _auto(s, initial)
+    P0 = initial if initial is not None else s.start()
+    run = s.newton if method == "newton" else s.lyapunov
+    return run(P0, method) if P0 is not None else None

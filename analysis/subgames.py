@@ -8,10 +8,13 @@ torque on it): the 14-state game is seven 2-state games. Subgames of equal sizes
 solved here as stacks, one NumPy call for all of them; the assembled P_i are accepted on
 the whole game as any other method's are (`analysis.solution.accept_solution`).
 
-The steps are those of the whole game's solve: the team start (`analysis.lyapunov.
-team_start`: the PSD part of sum_i Q_i floored at 1e-3 of its largest eigenvalue,
-blkdiag(R_ii), then up to three Lyapunov steps while the residual falls) and Newton's
-method on the residual in vech coordinates (`analysis.newton`), with backtracking.
+The steps are the whole game's solve's: the team start (`analysis.lyapunov.team_start`:
+each player's cost under the team LQR of the PSD part of sum_i Q_i, floored at 1e-3 of its
+largest eigenvalue, and blkdiag(R_ii)) and Newton's method on the residual in vech
+coordinates (`analysis.newton`), with backtracking; but no Lyapunov steps after the team
+start by default. On stacks a Lyapunov step costs what a Newton step does, and Newton
+converges quadratically: the presets take 5 Newton iterations from the team start itself
+against 3 after three Lyapunov steps, and the solve is about 9 % faster.
 """
 
 from __future__ import annotations
@@ -137,7 +140,7 @@ def _policy_evaluation(st: _Stacks, P):
     return 0.5 * (X + X.mT)
 
 
-def _team_start(st: _Stacks, lyapunov_steps=3):
+def _team_start(st: _Stacks, lyapunov_steps=0):
     """analysis.lyapunov.team_start on every subgame at once: each player's cost under
     the team LQR (its Riccati solution X from the stable invariant subspace of the
     Hamiltonian; its gains are those of P_j = X for every j), then up to

@@ -78,8 +78,9 @@ def _blas_threads():
             if p["user_api"] == "blas"}
 
 
-def test_small_matrix_solves_run_on_one_blas_thread_and_restore_the_callers():
+def test_small_matrix_solves_run_on_one_blas_thread_and_restore_the_callers(monkeypatch):
     from threadpoolctl import threadpool_limits
+    from baxter_nash.analysis import coupled_riccati
     with threadpool_limits(2, user_api="blas"):
         before = _blas_threads()
         seen = small_matrices(_blas_threads)()
@@ -88,9 +89,14 @@ def test_small_matrix_solves_run_on_one_blas_thread_and_restore_the_callers():
     assert after == before and set(before.values()) == {2}
     with one_blas_thread():
         assert set(_blas_threads().values()) == {1}
-    assert hasattr(solve_nash_care, "__wrapped__")        # the solve is so decorated
+    in_newton, newton = [], coupled_riccati.newton
+    monkeypatch.setattr(coupled_riccati, "newton",
+                        lambda *a, **k: in_newton.append(_blas_threads()) or newton(*a, **k))
     game = games.paper_game(quiet=True)
-    assert solve_nash_care(game).residual < 1e-12
+    with threadpool_limits(2, user_api="blas"):
+        assert solve_nash_care(game, method="newton").residual < 1e-12   # the whole game
+        assert set(_blas_threads().values()) == {2}
+    assert in_newton and all(set(t.values()) == {1} for t in in_newton)
 
 
 def test_a_torn_row_line_is_skipped_and_the_rest_kept(tmp_path):

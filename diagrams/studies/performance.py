@@ -310,7 +310,7 @@ def headline_figures(result):
         "run_over_simplest_cpp": result["rtf_ratio_nash_over_cpp"]["ideal_run"],
         "nash_solve_over_lqr": solve["ratio"],
         "nash_solve_max_ms_two_busy_processes":
-            solve["under_two_busy_processes"]["one_blas_thread"]["max_ms"],
+            solve["under_two_busy_processes"]["as_solved"]["max_ms"],
         "contact_main_job_real_time_factor": contact and contact["real_time_factor"],
         "campaign_overhead_fraction_of_bare_run": campaign and
             campaign["overhead_fraction_of_bare_run"],
@@ -332,19 +332,17 @@ def _busy_processes(count):
 
 def solve_under_load(game, solves=50, busy=2):
     """Wall times (ms) of `solves` Nash solves while `busy` processes keep the cores
-    busy: on one BLAS thread (as solve_nash_care runs) and, for the cause, with the
-    threads BLAS would take by itself."""
+    busy: as `solve_nash_care` solves the game (the paper game splits per joint) and by
+    the whole game's Newton method, which runs on one BLAS thread."""
     from baxter_nash.analysis import solve_nash_care
-    unlimited = solve_nash_care.__wrapped__
-    times = {"one_blas_thread": [], "blas_default_threads": []}
+    times = {"as_solved": [], "whole_game_newton": []}
     spinners = _busy_processes(busy)
     try:
         time.sleep(0.5)
         for _ in range(solves):
-            for name, solve in (("one_blas_thread", solve_nash_care),
-                                ("blas_default_threads", unlimited)):
+            for name, method in (("as_solved", "auto"), ("whole_game_newton", "newton")):
                 start = time.perf_counter()
-                solve(game)
+                solve_nash_care(game, method=method)
                 times[name].append(1e3 * (time.perf_counter() - start))
     finally:
         for p in spinners:

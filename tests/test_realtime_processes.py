@@ -115,16 +115,18 @@ def test_a_paused_state_stream_holds_then_tracking_resumes(tmp_path, measured):
     assert episodes, out + (tmp_path / "drive.log").read_text()
     longest = max(b - a for a, b in episodes)
     measured("the watchdog's hold during a 50 ms pause [s]", longest)
-    # 50 ms of robot time less the 20 ms timeout is about 30 ms of hold; a robot that lagged
-    # before the pause catches up during it, so the pause can be shorter in wall-clock time.
-    assert 0.01 <= longest <= 0.05 + 0.01
     series = _series(tmp_path / "drive")
     start, end = max(episodes, key=lambda e: e[1] - e[0])
     held = (series["t_tick"] >= start) & (series["t_tick"] <= end)
     last_before = series["stamp"][held]
-    first_after = series["stamp"][series["t_tick"] > end][0]
     assert np.all(last_before == last_before[0])             # one state held throughout
-    assert first_after - last_before[0] >= 0.05              # the states the pause lost
+    # The hold lasts from the held state's age passing the 20 ms timeout to the next state:
+    # the gap between their (wall-clock) stamps less the timeout, to a few 2 ms ticks. The
+    # gap is about the 50 ms pause, less where a lagging robot catches up during it.
+    gap = series["stamp"][series["t_tick"] > end][0] - last_before[0]
+    measured("the gap in the states' stamps [s]", gap)
+    assert 0.02 < gap <= 0.05 + 0.02
+    assert abs(longest - (gap - 0.02)) <= 3 * 0.002
     after = series["t_tick"] > max(b for a, b in episodes) + 0.05
     assert np.all(series["mode"][after] == 0)                # torque mode again
     error = np.abs(series["q_des"] - series["q_measured"]).max(axis=1)

@@ -41,7 +41,7 @@ def _joint_panels(title, ylabel, names):
     for ax in axes[n:]:
         ax.axis("off")
     for k in range(n):
-        axes[k].set_title(names[k])
+        axes[k].set_title(names[k], y=1.0)  # y given: no search for room above
         axes[k].set_ylabel(ylabel)
         axes[k].grid(alpha=0.3)
         axes[k].tick_params(labelbottom=True)

@@ -27,7 +27,7 @@ _BASIS_CACHE = {}
 _WORKSPACE = threading.local()
 
 
-def _sym_basis(n):
+def sym_basis(n):
     """The map M -> matrix of X -> M'X + XM on symmetric X, in upper-triangle coordinates.
 
     With basis E_ab + E_ba (a < b) or E_aa, and output entry (c, d), c <= d:
@@ -86,7 +86,7 @@ def _jacobian_lu(game, P, Acl, basis):
 
 def _dense_step(game, F, lu, basis):
     """The Newton (or chord) step D, an (N, n, n) stack, from the LU factors."""
-    upper, lower = _vech_indices(game.n)
+    upper, lower = vech_indices(game.n)
     N = game.N
     d = sla.lu_solve(lu, -np.asarray(F).reshape(N, -1)[:, upper].ravel(), check_finite=False)
     D = np.empty((N, game.n * game.n))
@@ -94,7 +94,7 @@ def _dense_step(game, F, lu, basis):
     return D.reshape(N, game.n, game.n)
 
 
-def _vech_indices(n):
+def vech_indices(n):
     """Flat indices of the upper triangle of an n-by-n matrix, row by row, and of the
     same entries mirrored below the diagonal."""
     if ("vech", n) not in _BASIS_CACHE:
@@ -161,7 +161,7 @@ def newton(game: LQGame, P0, tol, max_iter, label):
     """
     P = np.array(P0, dtype=float)
     dense = game.N * game.n * (game.n + 1) // 2 <= DENSE_LIMIT
-    basis = _sym_basis(game.n) if dense else None
+    basis = sym_basis(game.n) if dense else None
     F = game.residuals(P)
     res = game.relative_residual_of(F)
     floor = game.residual_floor(P)     # refreshed once the residual comes near it

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from baxter_nash.analysis.lq_game import LQGame
-from baxter_nash.analysis.newton import _sym_basis, _vech_indices
+from baxter_nash.analysis.newton import sym_basis, vech_indices
 from baxter_nash.analysis.solution import SolverAttemptError
 
 LARGEST_SUBGAME = 8     # states of a subgame up to which the stacked solve is used
@@ -61,8 +61,8 @@ def split(game: LQGame):
 def _equal_groups(labels, count):
     """(count, size) indices of the nodes of each label, or None when some label has a
     different number of nodes (or none)."""
-    if labels.size < count or labels.size % count or np.any(np.bincount(labels, minlength=count)
-                                     != labels.size // count):
+    size, rest = divmod(labels.size, count)
+    if size == 0 or rest or np.any(np.bincount(labels, minlength=count) != size):
         return None
     return np.argsort(labels, kind="stable").reshape(count, -1)
 
@@ -197,7 +197,7 @@ def _newton_step(st: _Stacks, P, F):
 def _vech_maps(s):
     """analysis.newton's Lyapunov-operator basis as a dense matrix, and the vech indices."""
     if s not in _DENSE_BASIS:
-        _DENSE_BASIS[s] = (_sym_basis(s)[1].toarray(),) + _vech_indices(s)
+        _DENSE_BASIS[s] = (sym_basis(s)[1].toarray(),) + vech_indices(s)
     return _DENSE_BASIS[s]
 
 

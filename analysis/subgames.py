@@ -101,7 +101,6 @@ class _Stacks:
         self.S = pick(game.S)                  # S_j and S_ij are block diagonal too
         self.Sij = pick(game.Sij)                                        # (N, N, c, s, s)
         self.qscale = max(float(np.max(np.abs(Q))) for Q in game.Q) or 1.0
-        self.n_whole = game.n
         self.eye = np.eye(self.s)
 
     def closed_loop_of(self, P):
@@ -115,13 +114,6 @@ class _Stacks:
     def relative(self, F):
         """Each subgame's largest residual entry relative to the whole game's |Q| scale."""
         return np.abs(F).max(axis=(0, 2, 3)) / self.qscale
-
-    def floor(self, P):
-        """analysis.LQGame.residual_floor of the whole game, from its blocks."""
-        aP = np.abs(P)
-        G = np.abs(self.closed_loop_of(P)).mT[None] @ aP
-        mag = G + G.mT + np.abs(self.Q) + (aP[None] @ np.abs(self.Sij) @ aP[None]).sum(1)
-        return self.n_whole * np.finfo(float).eps * float(np.max(mag)) / self.qscale
 
 
 def _policy_evaluation(st: _Stacks, P):
@@ -225,7 +217,7 @@ def solve_subgames(game: LQGame, parts: Split, tol, max_iter, label):
         raise SolverAttemptError(f"{label}: the team LQR gains do not stabilise")
     P, F = start
     res = st.relative(F)
-    floor = st.floor(P)          # refreshed once the residual comes near it
+    floor = game.residual_floor(_assemble(game, parts, P))   # refreshed near it
     for it in range(1, max_iter + 1):
         try:
             D = _newton_step(st, P, F)
@@ -239,9 +231,10 @@ def solve_subgames(game: LQGame, parts: Split, tol, max_iter, label):
         if worst <= tol:
             return _assemble(game, parts, P), it
         if worst <= 1e3 * floor:
-            floor = st.floor(P)
+            whole = _assemble(game, parts, P)
+            floor = game.residual_floor(whole)
             if worst <= floor:
-                return _assemble(game, parts, P), it
+                return whole, it
     raise SolverAttemptError(f"{label}: ran out of iterations ({max_iter}), relative "
                              f"residual {float(res.max()):.3g}")
 

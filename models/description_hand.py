@@ -12,7 +12,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from baxter_nash.models import generate
-from baxter_nash.models.description_urdf import (_convert_collisions, _visuals_from_collisions,
+from baxter_nash.models.description_urdf import (convert_collisions, visuals_from_collisions,
                                                  written_once)
 
 HAND_VERSION = 2
@@ -50,7 +50,7 @@ def _pads(name, face, sign):
                       rpy="0 0 0")
         ET.SubElement(ET.SubElement(c, "geometry"), "sphere", radius=f"{r:.9g}")
         c.append(ET.fromstring(f'<x xmlns:drake="{DRAKE_NS}">'
-                               f'{generate._proximity(generate.MU_PAD)}</x>')[0])
+                               f'{generate.proximity(generate.MU_PAD)}</x>')[0])
         out.append(c)
     return out
 
@@ -111,8 +111,8 @@ def hand_file(urdf, hand, finger_joint, force_limit, packages, name):
             base.append(c)
         robot = ET.Element("robot", name=f"{name}_hand")
         robot.append(base)
-        _convert_collisions(robot, packages, urdf.parent, work_dir, out_dir)
-        _visuals_from_collisions(robot)
+        convert_collisions(robot, packages, urdf.parent, work_dir, out_dir)
+        visuals_from_collisions(robot)
         grey = ET.SubElement(robot, "material", name="finger_grey")
         ET.SubElement(grey, "color", rgba="0.6 0.6 0.62 1")
         face = _grasping_face(finger)

@@ -86,7 +86,7 @@ def write_obj(triangles, path, scale=(1.0, 1.0, 1.0)):
     Path(path).write_text("\n".join(lines) + "\n")
 
 
-def _convert_collisions(root, packages, base, work_dir, out_dir):
+def convert_collisions(root, packages, base, work_dir, out_dir):
     """Each collision mesh in a format Drake cannot read replaced by an OBJ written to
     work_dir and named by its path in out_dir (work_dir's final name); a mesh that is
     neither kept nor converted (e.g. COLLADA) is dropped."""
@@ -108,7 +108,7 @@ def _convert_collisions(root, packages, base, work_dir, out_dir):
                 link.remove(collision)
 
 
-def _visuals_from_collisions(root):
+def visuals_from_collisions(root):
     """Each link drawn by its collision shapes, in one colour (the description's own
     visuals are dropped: Drake cannot read their COLLADA files)."""
     for link in root.iter("link"):
@@ -208,8 +208,8 @@ def arm_model_file(urdf, joints, packages, name, hand=None):
         if hand:
             _without_hand(root, hand)
         _fix_and_actuate(root, list(joints))
-        _convert_collisions(root, packages, urdf.parent, work_dir, out_dir)
-        _visuals_from_collisions(root)
+        convert_collisions(root, packages, urdf.parent, work_dir, out_dir)
+        visuals_from_collisions(root)
         (work_dir / "arm.urdf").write_text(ET.tostring(root, encoding="unicode"))
     key = repr((CONVERTER_VERSION, tuple(joints), name, hand)).encode() + source
     return written_once(name, key, "arm.urdf", write)

@@ -197,9 +197,9 @@ def _urdf(body):
             + body + "</robot>\n")
 
 
-def _collision(name, size, proximity=""):
+def _collision(name, size, properties=""):
     return (f'<collision name="{name}_collision"><geometry><box size="{_f(size)}"/></geometry>'
-            f'{proximity}</collision>')
+            f'{properties}</collision>')
 
 
 def scene_urdf() -> str:
@@ -219,11 +219,11 @@ def contact_scene_urdf() -> str:
     """URDF of the contact world: table, marker and obstacle welded, the block free (a
     link without a joint; its pick pose is set as its default by the loader)."""
     body = "".join(_scene_link(name, size, rgba,
-                               _collision(name, size, _proximity(MU_TABLE)) if collides else "")
+                               _collision(name, size, proximity(MU_TABLE)) if collides else "")
                    for name, size, _, rgba, collides in _fixed_boxes())
     name, size, _, rgba, _ = _block_box(None)
     inertial = f"<inertial>{_box_inertia(BLOCK_MASS, size)}</inertial>"
-    body += _scene_link(name, size, rgba, _collision(name, size, _proximity(MU_BLOCK)), inertial)
+    body += _scene_link(name, size, rgba, _collision(name, size, proximity(MU_BLOCK)), inertial)
     return _urdf(body + "".join(_weld(name, pose) for name, _, pose, _, _ in _fixed_boxes()))
 
 
@@ -238,7 +238,7 @@ def write_models(table_path=TABLE, out_dir=HERE):
     return [out_dir / n for n in files]
 
 
-def _proximity(mu, tag_style="urdf"):
+def proximity(mu, tag_style="urdf"):
     values = (("mu_dynamic", mu), ("mu_static", mu),
               ("point_contact_stiffness", CONTACT_STIFFNESS),
               ("hunt_crossley_dissipation", CONTACT_DISSIPATION))
@@ -270,7 +270,7 @@ def _pad_spheres(name, sign):
                                   for sx in (-1, 1) for sz in (-1, 1)]):
         org = _origin((px, sign * PAD_RADIUS, pz))
         out.append(f'<collision name="{name}_pad_{k}">{org}<geometry><sphere radius='
-                   f'"{PAD_RADIUS:.12g}"/></geometry>{_proximity(MU_PAD)}</collision>')
+                   f'"{PAD_RADIUS:.12g}"/></geometry>{proximity(MU_PAD)}</collision>')
     return "".join(out)
 
 

@@ -1,12 +1,15 @@
 """The command line: outputs, figures, and every error path (one line, exit status 2)."""
 
 import json
+from pathlib import Path
 
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
 from baxter_nash.diagrams import cli
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_cli(capsys, *argv):
@@ -64,6 +67,20 @@ def test_stability_subcommand_writes_json(capsys, tmp_path):
     assert code == 0 and "stable (spectral abscissa" in out
     r = json.loads(path.read_text())
     assert r["equilibrium"]["eigenvalue_distance"] < 1e-6
+
+
+def test_stability_of_the_contact_twin_linearises_its_loop_without_the_free_block(
+        capsys, tmp_path):
+    """The contact twin's report: its loop linearised in the welded world (the free
+    block's quaternion has no linearisation about an unset state), stable at its latency."""
+    path = tmp_path / "stability.json"
+    code, out, _ = run_cli(capsys, "stability", "--config", str(ROOT / "scenarios" / "pick_and_place_twin.yaml"),
+                           "--set", "controller: !Nash {preset: paper}", "--no-margins",
+                           "--out", str(path))
+    assert code == 0 and "linearised in the welded world" in out
+    drake = json.loads(path.read_text())["twin"]["drake"]
+    assert drake["applies"] and drake["stable"] and "free block left out" in drake["world"]
+    assert drake["largest_stable_command_latency_s"] > drake["command_latency_s"]
 
 
 def one_line_error(code, err, *needles):

@@ -119,6 +119,50 @@ def test_identify_recovers_the_twins_levels_from_its_log(twin_log, measured):
     hw.validate("hardware", 7)
 
 
+CLEAN = TWIN.replace("torque_bandwidth_hz: 20.0", "torque_bandwidth_hz: 0.0").replace(
+    "encoder_ticks: 16384", "encoder_ticks: 0").replace(
+    "position_noise_rad: 0.0002", "position_noise_rad: 0.0").replace(
+    "backlash_rad: [0.0017, 0.0017, 0.0017, 0.0017, 0.0017, 0.0017, 0.0017]", "backlash_rad: []")
+
+
+@pytest.fixture(scope="module")
+def clean_log():
+    """A twin without noise, encoders, play or lag, exactly modelled: its log carries
+    the arm's own dynamics and nothing else."""
+    cfg = load_scenario_text(CLEAN)
+    assert not cfg.plant.link_perturbation and not cfg.hardware.position_noise_rad
+    traj, _ = excite.excitation_trajectory(20.0, seed=3)
+    return cfg, excite.logged_excitation(cfg, traj)
+
+
+def test_each_row_is_stamped_with_the_time_its_position_was_read(clean_log):
+    """The robot's gravity model is the arm's with every mass 2 % heavier, so in every row
+    it is 1.02 times the nominal model's gravity at that row's position, to rounding. (Rows
+    stamped at the sample's publication instead hold the position one period older: the
+    ratio then ranged 1.010 to 1.030.)"""
+    cfg, log = clean_log
+    plant, _ = excite.nominal_plant()
+    _, g = excite.rigid_terms(plant, log.q, np.zeros_like(log.q), np.zeros_like(log.q))
+    loaded = np.abs(g) > 1.0
+    ratio = log.gravity_model_effort[loaded] / g[loaded]
+    np.testing.assert_allclose(ratio, 1.0 + cfg.hardware.gravity_model_error, rtol=1e-9)
+
+
+def test_the_fit_of_a_noise_free_log_has_no_smoothing_bias(clean_log, measured):
+    """The gravity model's error of an exactly modelled, noise-free twin to 1e-5 (the
+    rigid-body torque taken from the long window's own second derivative had left it
+    +5e-5 high, a bias growing as the window squared), and every Coulomb level to 2 % or
+    1 mN m."""
+    cfg, log = clean_log
+    r, _ = identify(log)
+    measured("gravity model error, noise-free twin", r["gravity_model_error"])
+    assert r["gravity_model_error"] == pytest.approx(cfg.hardware.gravity_model_error, abs=1e-5)
+    true = np.array(cfg.hardware.coulomb_friction_nm)
+    found = np.array(r["coulomb_friction_nm"])
+    measured("Coulomb identified - true, noise-free twin [N m]", found - true)
+    assert np.all(np.abs(found - true) <= np.maximum(0.02 * true, 0.001))
+
+
 def test_the_log_layout_is_checked(tmp_path, capsys):
     bad = tmp_path / "bad.csv"
     bad.write_text("time_s,q_left_s0\n0,1\n")

@@ -4,7 +4,6 @@ against the in-process twin."""
 
 import time
 
-import drake
 import numpy as np
 import pytest
 from pydrake.lcm import DrakeLcm

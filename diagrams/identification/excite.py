@@ -86,7 +86,10 @@ def excitation_trajectory(duration_s=60.0, seed=0, amplitude_rad=0.6, samples_dt
 
 def logged_excitation(scenario, trajectory):
     """The scenario's arm, hardware and controller following the excitation (the welded
-    world), logged at the joint-state rate as a JointLog: what the robot would publish."""
+    world), logged at the joint-state rate as a JointLog: what the robot would publish.
+    Each row is stamped, as Baxter stamps /robot/joint_states, with the time its position
+    was read: the measured state a sample shows was read `latency_samples()[0]` earlier
+    (the sensor's hold and latency), so its efforts are the ones of that instant."""
     hw = scenario.hardware
     period = hw.sensor_period or hw.control_period or 0.001
     cfg = dataclasses.replace(scenario, world=Welded(), duration=trajectory.end_time + 0.5,
@@ -99,9 +102,11 @@ def logged_excitation(scenario, trajectory):
     measured = s.get("measured_state")
     q, v = (result.q, result.v) if measured is None else (measured[:, :n], measured[:, n:])
     held, demanded = s.get("tau_held", s["tau"]), s.get("tau_demanded", s.get("tau_held", s["tau"]))
-    return JointLog(t=result.t, q=q, v=v, effort_commanded=s["tau"],
-                    effort_measured=s.get("tau_applied", demanded),
-                    gravity_model_effort=demanded - held, joints=models.ARM.joint_names)
+    age = 0 if measured is None else int(round(hw.latency_samples()[0] / period))
+    read, at = slice(age, None), slice(None, result.t.size - age)
+    return JointLog(t=result.t[at], q=q[read], v=v[read], effort_commanded=s["tau"][at],
+                    effort_measured=s.get("tau_applied", demanded)[at],
+                    gravity_model_effort=(demanded - held)[at], joints=models.ARM.joint_names)
 
 
 def write_trajectory(trajectory, path, period_s=0.01):

@@ -19,7 +19,9 @@ from baxter_nash.diagrams.hardware import Hardware
 from baxter_nash.diagrams.identification.excite import nominal_plant, rigid_terms
 
 FRICTION_DECIMATION = 5          # the friction fit on every 5th sample (smoothed anyway)
-FIT_WINDOW_S = 0.2               # one Savitzky-Golay window for torque, positions and derivatives
+FIT_WINDOW_S = 0.2               # one Savitzky-Golay window for the torque and the regressor
+RIGID_WINDOW_S = 0.05            # the short window M(q) qdd + C v is evaluated from, before it
+                                 # is smoothed by FIT_WINDOW_S like the torque
 GUARD_S = FIT_WINDOW_S           # about slow samples and turns: a kept sample's window stays
                                  # half a window clear of them
 EDGE_S = 0.5                     # the log's ends: the start's transient, the filter's edges
@@ -28,16 +30,20 @@ SATURATION_FRACTION = 0.98
 
 
 def _friction_gravity(log, plant, lim):
-    """The friction fit on the log smoothed once, at its own rate: the torque and the
-    gravity model by the Savitzky-Golay window the positions are differentiated by, so
-    that M(q) qdd from the smoothed second derivative matches the smoothed torque."""
-    q_s, v_s, a_s = ident.smoothed(log.t, log.q, window_s=FIT_WINDOW_S)
+    """The friction fit on the log smoothed once, at its own rate, by one Savitzky-Golay
+    window for every signal: the measured torque, the gravity model, and the rigid-body
+    torque M(q) qdd + C(q, v) v evaluated at each sample from a short window's derivatives.
+    Smoothing the torque is then matched term by term. (The rigid-body torque from the long
+    window's own second derivative is smoothed differently from the torque it must match:
+    that mismatch, growing as the window squared, had biased the gravity model's error by
+    +5e-5 on an exactly modelled, noise-free twin.)"""
     smooth = ident.savgol_smoother(log.period_s, FIT_WINDOW_S)
+    _, v_s, _ = ident.smoothed(log.t, log.q, window_s=FIT_WINDOW_S)
+    rigid, _ = rigid_terms(plant, *ident.smoothed(log.t, log.q, window_s=RIGID_WINDOW_S))
     pick = slice(None, None, FRICTION_DECIMATION)
     h = FRICTION_DECIMATION * log.period_s
-    rigid, _ = rigid_terms(plant, q_s[pick], v_s[pick], a_s[pick])
     return ident.fit_friction_gravity(
-        smooth(log.effort_measured)[pick], v_s[pick], rigid,
+        smooth(log.effort_measured)[pick], v_s[pick], smooth(rigid)[pick],
         smooth(log.gravity_model_effort)[pick], lim["damping"],
         guard_steps=int(round(GUARD_S / h)), edge_steps=int(round(EDGE_S / h)),
         lags=max(1, int(FIT_WINDOW_S / h)))

@@ -264,6 +264,8 @@ def _format_twin(t):
                   f"{g['spectral_radius']:.6f}, {'stable' if g['stable'] else 'UNSTABLE'}, "
                   f"slowest rate {g['slowest_rate_per_s']:.4f} 1/s",
                   f"    delay margin (largest command latency kept stable): {margin}"]
+        if g.get("world"):
+            lines.append(f"    linearised in {g['world']}")
         if g["left_out"]:
             lines.append("    left out of the linearisation: " + "; ".join(g["left_out"]))
         for c in g.get("simulated_check", []):

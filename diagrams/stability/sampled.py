@@ -192,12 +192,16 @@ def twin_section(scenario, game, solution, check_duration_s=None, progress=None)
         out["drake"] = dict(applies=False, reason=reason)
     else:
         say("linearising the twin's discrete-time loop (Drake, AutoDiffXd)")
-        out["drake"] = dict(applies=True, **linearize_twin(scenario))
+        rigid = scenario.world.rigid_counterpart(scenario)
+        out["drake"] = dict(applies=True, **linearize_twin(rigid))
+        if rigid is not scenario:
+            out["drake"]["world"] = ("the welded world: the arm carrying its gripper as one "
+                                     "rigid body, the free block left out")
         margin = out["drake"]["largest_stable_command_latency_s"]
         if check_duration_s and margin:
             say(f"simulating the twin's task and {check_duration_s:g} s of holding at 0.9 "
                 "and 1.1 times its delay margin")
-            out["drake"]["simulated_check"] = check_margin(scenario, margin, check_duration_s)
+            out["drake"]["simulated_check"] = check_margin(rigid, margin, check_duration_s)
     if hw.control_period:
         out["error_system_delay"] = delay_section(game, solution, hw)
     return out

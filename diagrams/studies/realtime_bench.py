@@ -15,8 +15,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from baxter_nash.diagrams.realtime.outputs import true_tracking
 
 NAMESPACE = ("ip link set lo up && ip link set lo multicast on && "

@@ -313,13 +313,19 @@ class Contact:
             return None
         return "task_failed", float(failures[0][0]), "; ".join(why for _, why in failures)
 
-    def welded_counterpart(self, scenario):
+    def rigid_counterpart(self, scenario):
         """The welded world whose arm carries the gripper as one rigid body (fingers on
-        the block, as the controller's model has it), continuous, without hardware."""
-        welded = Welded()
-        return welded.welded_counterpart(dataclasses.replace(
-            scenario, world=welded, plant=dataclasses.replace(scenario.plant, with_gripper=True),
-            controller_model=dataclasses.replace(scenario.controller_model, with_gripper=True)))
+        the block, as the controller's model has it), the plant and hardware kept: the
+        twin's loop without the free block, whose quaternion Drake cannot linearise about
+        an unset state."""
+        return dataclasses.replace(
+            scenario, world=Welded(), plant=dataclasses.replace(scenario.plant, with_gripper=True),
+            controller_model=dataclasses.replace(scenario.controller_model, with_gripper=True))
+
+    def welded_counterpart(self, scenario):
+        """`rigid_counterpart`, continuous, without hardware."""
+        rigid = self.rigid_counterpart(scenario)
+        return rigid.world.welded_counterpart(rigid)
 
     def ideal_plant_config(self, scenario):
         """The contact world keeps its discrete plant, which its contact needs."""

@@ -91,6 +91,10 @@ class Welded:
         """The task cannot fail but by the tracking: None."""
         return None
 
+    def rigid_counterpart(self, scenario):
+        """The scenario itself: no free body."""
+        return scenario
+
     def welded_counterpart(self, scenario):
         """The scenario on a continuous plant, without hardware: linearisable."""
         return dataclasses.replace(scenario, hardware=Hardware(),

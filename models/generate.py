@@ -52,7 +52,8 @@ BLOCK_MASS = 0.10                             # kg (a 5 cm cube of 800 kg/m^3)
 CONTACT_STIFFNESS = 1.0e5                     # N/m
 CONTACT_DISSIPATION = 5.0                     # s/m (Hunt-Crossley)
 MU_PAD, MU_BLOCK, MU_TABLE = 1.0, 0.8, 0.6
-PAD_RADIUS = 0.002                            # m, the pads' contact spheres (4 a pad)
+PAD_RADIUS = 0.002                            # m, the pads' contact spheres
+PAD_COLUMNS, PAD_ROWS = 2, 5                  # the spheres across and along each finger's face
 
 
 def load_table(path=TABLE):
@@ -261,13 +262,20 @@ def _box_inertia(mass, size):
             f'iyy="{iyy:.12g}" iyz="0" izz="{izz:.12g}"/>')
 
 
+def _spread(half, count):
+    """count evenly spaced points from -half to half."""
+    return [-half + 2.0 * half * k / (count - 1) for k in range(count)]
+
+
 def _pad_spheres(name, sign):
-    """A finger's pad for contact: PAD_POINTS spheres whose surfaces lie on its inner face,
-    so that a grasp has several contact points a side and resists twisting."""
+    """A finger's pad for contact: a grid of spheres (PAD_COLUMNS across, PAD_ROWS along
+    the finger) whose surfaces lie on its inner face, so that whatever part of the face an
+    object meets holds it at several points spread both ways: it resists twisting about
+    the grasp axis too, even when a column alone touches."""
     x, _, z = FINGER_SIZE
     out = []
-    for k, (px, pz) in enumerate([(sx * (x / 2 - PAD_RADIUS), sz * (z / 2 - PAD_RADIUS))
-                                  for sx in (-1, 1) for sz in (-1, 1)]):
+    for k, (px, pz) in enumerate([(a, b) for a in _spread(x / 2 - PAD_RADIUS, PAD_COLUMNS)
+                                  for b in _spread(z / 2 - PAD_RADIUS, PAD_ROWS)]):
         org = _origin((px, sign * PAD_RADIUS, pz))
         out.append(f'<collision name="{name}_pad_{k}">{org}<geometry><sphere radius='
                    f'"{PAD_RADIUS:.12g}"/></geometry>{proximity(MU_PAD)}</collision>')

@@ -132,3 +132,23 @@ def test_the_contact_world_on_the_twin_runs_beside_its_ideal_contact_run(tmp_pat
     m = json.loads((tmp_path / "o" / "metrics.json").read_text())
     assert m["ideal"]["block"]["distance_to_marker_m"] == pytest.approx(
         m["block"]["distance_to_marker_m"], abs=1e-3)     # at 1 s the block has not moved
+
+
+def test_the_papers_law_does_the_task_on_the_twin_consistent_with_its_experiment(measured):
+    """The paper's law on paper_experiment_twin.yaml (issue 21): the block grasped, carried
+    without turning in the hand, placed within 1 cm, the obstacle untouched; the tracking
+    errors bounded but not converging, as the paper reports of its real Baxter (the ideal
+    arm's converge to 1e-6 rad)."""
+    from baxter_nash.diagrams.scenario import load_scenario
+    run = diagrams.simulate(load_scenario("scenarios/paper_experiment_twin.yaml"))
+    m = run.metrics
+    b = m["block"]
+    measured("experiment-consistent twin: block from the marker (m), turned in the hand (deg)",
+             [b["distance_to_marker_m"], b["carried_rotation_deg"]])
+    final = np.array(list(m["final_error_rad"].values()))
+    measured("experiment-consistent twin: final error per joint (rad)", final)
+    assert m["status"]["status"] == "ok"
+    assert b["grasped"] and not b["block_dropped"] and not b["touched_obstacle"]
+    assert b["distance_to_marker_m"] <= 0.01 and b["carried_rotation_deg"] <= 2.0
+    assert np.max(np.abs(run.q - run.q_des)) < 0.5
+    assert np.all(np.abs(final) > 1e-4)

@@ -149,6 +149,14 @@ def summary_markdown(plan, rows, result, campaign_file, out_dir):
     return "\n".join(lines)
 
 
+def _system(plan):
+    """Which system the campaign's runs simulate, for the figures' titles."""
+    base = plan.campaign.base
+    arm = "the ideal arm" if base.hardware.is_ideal else "the twin"
+    world = "contact world" if type(base.world).__name__ == "Contact" else "welded world"
+    return f"simulated (Drake) on {arm}, {world}"
+
+
 def _outcomes_figure(plan, rows, path):
     table = outcome_table(plan, rows)
     fig, ax = plt.subplots(figsize=(max(5.0, 1.6 * len(table)) + 2.0, 4.0), layout="constrained")
@@ -164,7 +172,7 @@ def _outcomes_figure(plan, rows, path):
     ax.set_ylabel("fraction of runs")
     ax.set_ylim(0, 1.05)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    ax.set_title("Outcome per controller")
+    ax.set_title(f"Outcome per controller\n({_system(plan)})", fontsize=10)
     return _save(fig, path)
 
 
@@ -184,6 +192,7 @@ def _distributions_figure(plan, rows, path):
             _ecdf(b, _values(mine, f"cost_ratio.{i}"), f"{label}, J{i}")
     a.set(xscale="log", xlabel="whole-run RMS tracking error, worst joint [rad]",
           ylabel="fraction of runs at most", title="RMS error", ylim=(0, 1.02))
+    fig.suptitle(_system(plan), fontsize=10)
     b.set(xscale="log", xlabel="J_i / J_i* (run's cost over the predicted optimum)",
           ylabel="fraction of runs at most", title="Costs against the Nash prediction",
           ylim=(0, 1.02))
@@ -221,8 +230,8 @@ def _map_figure(plan, rows, path):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     fig.colorbar(sc, ax=axes[0].tolist(), label="log10 final error [rad]")
-    fig.suptitle("Robustness map: the final error of every run\n(o: ok; x: left the limits, "
-                 "diverged or failed the task)", fontsize=10)
+    fig.suptitle(f"Robustness map: the final error of every run\n{_system(plan)}\n(o: ok; "
+                 "x: left the limits, diverged or failed the task)", fontsize=10)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

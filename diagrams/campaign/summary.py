@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from baxter_nash.diagrams.run.figures import _save  # noqa: E402
+from baxter_nash.diagrams.world import Contact  # noqa: E402
 
 OUTCOMES = ("ok", "unstable", "limits", "task_failed", "error")
 COLOURS = {"ok": "tab:green", "unstable": "tab:red", "limits": "tab:orange",
@@ -153,7 +154,7 @@ def _system(plan):
     """Which system the campaign's runs simulate, for the figures' titles."""
     base = plan.campaign.base
     arm = "the ideal arm" if base.hardware.is_ideal else "the twin"
-    world = "contact world" if type(base.world).__name__ == "Contact" else "welded world"
+    world = "contact world" if isinstance(base.world, Contact) else "welded world"
     return f"simulated (Drake) on {arm}, {world}"
 
 

@@ -24,6 +24,8 @@ from baxter_nash.analysis.solution import (NashSolution, NashSolveError, SolverA
                                            accept_solution)
 
 METHODS = ("auto", "newton", "lyapunov", "dre")
+NEWTON_MAX_ITER = 100         # iterations when max_iter is not given
+LYAPUNOV_MAX_ITER = 500
 
 
 def _check_arguments(game, method, initial, tol, max_iter):
@@ -69,7 +71,7 @@ class _Strategies:
             return None
         label = f"newton on {parts.count} independent subgames from their team start"
         return self._run(label, lambda: solve_subgames(self.game, parts, self.tol,
-                                                       self.max_iter or 100, label))
+                                                       self.max_iter or NEWTON_MAX_ITER, label))
 
     def start(self):
         X = team_start(self.game)
@@ -78,13 +80,13 @@ class _Strategies:
         return X
 
     def newton(self, P0, label):
-        return self._run(label, lambda: newton(self.game, P0, self.tol, self.max_iter or 100,
+        return self._run(label, lambda: newton(self.game, P0, self.tol, self.max_iter or NEWTON_MAX_ITER,
                                                label))
 
     def lyapunov(self, P0, label):
         def fn():
             P, it = lyapunov_iterations(self.game, P0, max(self.tol, 1e-6),
-                                        self.max_iter or 500, label)
+                                        self.max_iter or LYAPUNOV_MAX_ITER, label)
             P, it2 = newton(self.game, P, self.tol, 30, label + " (Newton polish)")
             return P, it + it2
         return self._run(label, fn)

@@ -191,7 +191,7 @@ class LQGame:
         self.R = [[_frozen(r) for r in row] for row in Rs]
         self.allow_indefinite = bool(allow_indefinite)
         self.indefinite = dict(indefinite)
-        self._qscale = max(float(np.max(np.abs(q))) for q in Qs) or 1.0
+        self.q_scale = max(float(np.max(np.abs(q))) for q in Qs) or 1.0   # |Q| scale of residuals
         self._Rinv = [np.linalg.inv(Rs[j][j]) for j in range(N)]
         self._S = _frozen(np.array([Bs[j] @ self._Rinv[j] @ Bs[j].T for j in range(N)]))
         self._Sij = _frozen(np.array([[Bs[j] @ self._Rinv[j] @ Rs[i][j] @ self._Rinv[j] @ Bs[j].T
@@ -248,7 +248,7 @@ class LQGame:
         return self.relative_residual_of(self.residuals(P))
 
     def relative_residual_of(self, F):
-        return float(np.max(np.abs(F))) / self._qscale
+        return float(np.max(np.abs(F))) / self.q_scale
 
     def residual_floor(self, P):
         """The relative residual that rounding alone leaves at P.
@@ -263,4 +263,4 @@ class LQGame:
         G = np.abs(self.closed_loop_of(P)).T @ aP
         mag = (G + G.transpose(0, 2, 1) + np.abs(self._Q_stack)
                + (aP[None] @ np.abs(self._Sij) @ aP[None]).sum(1))
-        return self.n * np.finfo(float).eps * float(np.max(mag)) / self._qscale
+        return self.n * np.finfo(float).eps * float(np.max(mag)) / self.q_scale

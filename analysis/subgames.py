@@ -12,7 +12,7 @@ The steps are the whole game's solve's: the team start (`analysis.lyapunov.team_
 each player's cost under the team LQR of the PSD part of sum_i Q_i, floored at 1e-3 of its
 largest eigenvalue, and blkdiag(R_ii)) and Newton's method on the residual in vech
 coordinates (`analysis.newton`), with backtracking; but no Lyapunov steps after the team
-start by default. On stacks a Lyapunov step costs what a Newton step does, and Newton
+start. On stacks a Lyapunov step costs what a Newton step does, and Newton
 converges quadratically: the presets take 5 Newton iterations from the team start itself
 against 3 after three Lyapunov steps, and the solve is about 9 % faster.
 """
@@ -100,7 +100,7 @@ class _Stacks:
         self.Q = pick(np.asarray(game.Q))                                # (N, c, s, s)
         self.S = pick(game.S)                  # S_j and S_ij are block diagonal too
         self.Sij = pick(game.Sij)                                        # (N, N, c, s, s)
-        self.qscale = max(float(np.max(np.abs(Q))) for Q in game.Q) or 1.0
+        self.q_scale = game.q_scale
         self.eye = np.eye(self.s)
 
     def closed_loop_of(self, P):
@@ -113,7 +113,7 @@ class _Stacks:
 
     def relative(self, F):
         """Each subgame's largest residual entry relative to the whole game's |Q| scale."""
-        return np.abs(F).max(axis=(0, 2, 3)) / self.qscale
+        return np.abs(F).max(axis=(0, 2, 3)) / self.q_scale
 
 
 def _policy_evaluation(st: _Stacks, P):
@@ -132,11 +132,10 @@ def _policy_evaluation(st: _Stacks, P):
     return 0.5 * (X + X.mT)
 
 
-def _team_start(st: _Stacks, lyapunov_steps=0):
+def _team_start(st: _Stacks):
     """analysis.lyapunov.team_start on every subgame at once: each player's cost under
     the team LQR (its Riccati solution X from the stable invariant subspace of the
-    Hamiltonian; its gains are those of P_j = X for every j), then up to
-    `lyapunov_steps` Lyapunov steps while the largest residual falls."""
+    Hamiltonian; its gains are those of P_j = X for every j), and its residuals."""
     s = st.s
     w, V = np.linalg.eigh(st.Q.sum(0))
     floor = 1e-3 * max(1.0, float(np.max(np.abs(w))))
@@ -154,18 +153,7 @@ def _team_start(st: _Stacks, lyapunov_steps=0):
     P = _policy_evaluation(st, np.broadcast_to(0.5 * (X + X.mT), (st.N,) + X.shape))
     if P is None:
         return None
-    F = st.residuals(P)
-    res = st.relative(F).max()
-    for _ in range(lyapunov_steps):
-        Pn = _policy_evaluation(st, P)
-        if Pn is None:
-            break
-        Fn = st.residuals(Pn)
-        rn = st.relative(Fn).max()
-        if not rn < res:
-            break
-        P, F, res = Pn, Fn, rn
-    return P, F
+    return P, st.residuals(P)
 
 
 def _newton_step(st: _Stacks, P, F):

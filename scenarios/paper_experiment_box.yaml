@@ -13,8 +13,8 @@ reseed: true
 vary:
   - field: controller.alpha            # 6.5 to 10 about its 8
     distribution: !Uniform {low: 6.5, high: 10.0}
-  - field: hardware.friction_scale     # none to twice its 0.3 % of the fit
-    distribution: !Uniform {low: 0.0, high: 2.0}
+  - field: hardware.friction_scale     # none to twice its 0.03 of the twin's levels
+    distribution: !Uniform {low: 0.0, high: 0.06}   # (0.3 % of the fit)
   - field: hardware.gravity_model_error   # none to twice its 0.1 %
     distribution: !Uniform {low: 0.0, high: 0.002}
   - field: plant.link_perturbation     # not published: 0 to 5 % (assumed)

@@ -31,9 +31,12 @@ hardware:
   torque_bandwidth_hz: 20.0         # ASSUMPTION: not published
   # OUTCOME: Coulomb friction at 0.3 % of Klampt's fit of the left arm (0.17, 2.03, 4.37, 0,
   # 2.10, 1.59, 0.05 N m), the residual a torque loop on the springs leaves (the fit, from
-  # position-servo data, bounds it from above); the maps' runs that do the task have at
-  # most 0.67 %, and with alpha of 6 or more none fails below 1.36 %.
-  coulomb_friction_nm: [0.00051, 0.00609, 0.01311, 0.0, 0.0063, 0.00477, 0.00015]
+  # position-servo data, bounds it from above): the twin's levels (10 % of the fit, as in
+  # baxter_twin.yaml) times friction_scale 0.03, so that friction_scale means one thing in
+  # every campaign. The maps' runs that do the task have at most 0.067 of the twin's levels,
+  # and with alpha of 6 or more none fails below 0.136.
+  coulomb_friction_nm: [0.017, 0.203, 0.437, 0.0, 0.210, 0.159, 0.005]
+  friction_scale: 0.03
   viscous_friction_nms: []          # beyond the URDF's 0.7, which both models have
   friction_smoothing_rad_s: 0.01
   backlash_rad: [0.0017, 0.0017, 0.0017, 0.0017, 0.0017, 0.0017, 0.0017]  # ASSUMPTION: 0.1 deg

@@ -33,17 +33,19 @@ def nominal_plant():
     return arm_plant(ArmDeviation())
 
 
-def rigid_terms(plant, q, v, a):
-    """(M(q) a + C(q, v) v, g(q)) of the plant along samples (T, n) each."""
+def rigid_terms(plant, q, v, a, gravity=True):
+    """(M(q) a + C(q, v) v, g(q)) of the plant along samples (T, n) each; g is None
+    when `gravity` is false (it costs about what the rest does)."""
     ctx = plant.CreateDefaultContext()
-    rigid, gravity = np.empty_like(q), np.empty_like(q)
+    rigid = np.empty_like(q)
+    g = np.empty_like(q) if gravity else None
     for k in range(q.shape[0]):
         plant.SetPositions(ctx, q[k])
         plant.SetVelocities(ctx, v[k])
-        g = -plant.CalcGravityGeneralizedForces(ctx)
         rigid[k] = plant.CalcMassMatrix(ctx) @ a[k] + plant.CalcBiasTerm(ctx)
-        gravity[k] = g
-    return rigid, gravity
+        if gravity:
+            g[k] = -plant.CalcGravityGeneralizedForces(ctx)
+    return rigid, g
 
 
 def excitation_trajectory(duration_s=60.0, seed=0, amplitude_rad=0.6, samples_dt=0.02):

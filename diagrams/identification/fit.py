@@ -39,7 +39,8 @@ def _friction_gravity(log, plant, lim):
     +5e-5 on an exactly modelled, noise-free twin.)"""
     smooth = ident.savgol_smoother(log.period_s, FIT_WINDOW_S)
     _, v_s, _ = ident.smoothed(log.t, log.q, window_s=FIT_WINDOW_S)
-    rigid, _ = rigid_terms(plant, *ident.smoothed(log.t, log.q, window_s=RIGID_WINDOW_S))
+    rigid, _ = rigid_terms(plant, *ident.smoothed(log.t, log.q, window_s=RIGID_WINDOW_S),
+                           gravity=False)
     pick = slice(None, None, FRICTION_DECIMATION)
     h = FRICTION_DECIMATION * log.period_s
     return ident.fit_friction_gravity(

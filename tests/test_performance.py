@@ -112,3 +112,25 @@ def test_a_torn_row_line_is_skipped_and_the_rest_kept(tmp_path):
     assert not (tmp_path / PARTS).exists()
     assert sorted(ResultStore(tmp_path, create=False).done()) == [0, 1, 2]
 
+
+
+def test_a_campaign_worker_is_warmed_by_a_run_that_succeeds():
+    """The warm run once shortened the task's plan below the joints' speed limits, so it
+    failed at validation and warmed nothing; it must simulate and finish ok."""
+    from baxter_nash.diagrams.campaign.run import WARM_DURATION_S, warm_worker
+    assert warm_worker() == "ok"
+    assert 0 < WARM_DURATION_S < diagrams.Scenario().duration
+
+
+def test_the_local_clusters_workers_run_with_dasks_sampling_quietened():
+    """Every sampler QUIET_WORKERS slows or stops must be so inside the worker processes
+    (the setting is made as the cluster starts, and a worker spawned outside it would
+    keep Dask's defaults: a tick every 20 ms, a GIL probe every 1 ms, ...)."""
+    import dask
+    import distributed  # noqa: F401  (its defaults enter dask's config)
+    from baxter_nash.diagrams.campaign.run import QUIET_WORKERS, dask_client
+    assert dask.config.get("distributed.admin.tick.interval") != QUIET_WORKERS[
+        "distributed.admin.tick.interval"]                  # not so in this process
+    with dask_client(1) as client:
+        seen = client.run(lambda: {k: dask.config.get(k) for k in QUIET_WORKERS})
+    assert list(seen.values()) == [QUIET_WORKERS]

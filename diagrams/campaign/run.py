@@ -32,13 +32,20 @@ STATUS = {"ok": "ok", "diverged": "unstable", "left_joint_limits": "limits",
           "task_failed": "task_failed"}
 DROPPED = ("config", "versions", "schema", "joints", "ideal", "status", "controller")
 WORKERS_MAX = 256
+WARM_DURATION_S = 0.1
 DASHBOARD = ":0"     # a free port: None still binds 8787, and a second campaign warns
 # Dask's own sampling in every worker (a stack profile every 10 ms, a GIL probe every
-# 1 ms, the memory read every 100 ms) costs CPU the runs need when a worker has each
-# core: off, or rarer, for our LocalCluster.
+# 1 ms, the memory read every 100 ms, the system's counters with the disk's every 0.5 s,
+# the event loop's tick every 20 ms) costs CPU the runs need when a worker has each core,
+# and each wake-up takes the GIL from the running task: off, or rarer, for our
+# LocalCluster (measured in a worker: 5.5 ms of other threads' CPU per 0.12 s run with
+# only the first three changed, 3.8 ms with all).
 QUIET_WORKERS = {"distributed.worker.profile.enabled": False,
                  "distributed.admin.system-monitor.gil.enabled": False,
-                 "distributed.worker.memory.monitor-interval": "1s"}
+                 "distributed.worker.memory.monitor-interval": "1s",
+                 "distributed.admin.system-monitor.interval": "5s",
+                 "distributed.admin.system-monitor.disk": False,
+                 "distributed.admin.tick.interval": "1s"}
 
 
 def run_row(scenario, plan=None):
@@ -157,13 +164,19 @@ def dask_client(workers=None, scheduler=None):
 
 
 def warm_worker():
-    """Import what a run needs and take one short run of the default scenario, once
-    per worker as the cluster starts (about 2 s a process, which each worker's first
-    run would otherwise pay)."""
+    """Import what a run needs and simulate the default scenario's first 0.1 s, once per
+    worker as the cluster starts (about 2 s a process, which each worker's first run
+    would otherwise pay); returns the warm run's status ("ok"), and raises where it
+    fails, since every run would then fail too."""
     import dataclasses
+    from baxter_nash.analysis import IndefiniteWeightWarning
+    from baxter_nash.diagrams.run.simulate import simulate
     from baxter_nash.diagrams.scenario import Scenario
-    scenario = Scenario()
-    run_row(dataclasses.replace(scenario, duration=0.1, trajectory_duration=0.1))
+    from baxter_nash.analysis.threads import one_blas_thread
+    with warnings.catch_warnings(), one_blas_thread():
+        warnings.simplefilter("ignore", IndefiniteWeightWarning)
+        result = simulate(dataclasses.replace(Scenario(), duration=WARM_DURATION_S))
+    return result.metrics["status"]["status"]
 
 
 @contextlib.contextmanager

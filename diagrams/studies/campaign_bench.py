@@ -29,16 +29,21 @@ def _plan(runs, duration, directory):
     return load_campaign(path)
 
 
-def bare_seconds_per_run(plan):
-    """Mean wall time of `simulate` over the campaign's scenarios, in this process."""
+def _simulate(scenario):
+    """`simulate`, without the warning every run of an indefinite-weight game repeats."""
     from baxter_nash.analysis import IndefiniteWeightWarning
     from baxter_nash.diagrams.run.simulate import simulate
-    runs = plan.runs()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IndefiniteWeightWarning)
-        start = time.perf_counter()
-        for run in runs:
-            simulate(run.scenario)
+        return simulate(scenario)
+
+
+def bare_seconds_per_run(plan):
+    """Mean wall time of `simulate` over the campaign's scenarios, in this process."""
+    runs = plan.runs()
+    start = time.perf_counter()
+    for run in runs:
+        _simulate(run.scenario)
     return (time.perf_counter() - start) / len(runs)
 
 
@@ -52,34 +57,29 @@ def _campaign_on_new_cluster(plan, workers, out):
         return started - start, time.perf_counter() - started
 
 
-def bench_campaign(runs=32, duration=4.0, rounds=3):
+def bench_campaign(runs=32, duration=4.0, rounds=5):
     """A campaign of `runs` runs on one and on two local workers against the same runs
-    as bare `simulate` calls in this process, in `rounds` interleaved rounds: this
-    machine's speed drifts by up to 2x within minutes, so phases timed one after the
-    other compare different machines. Each campaign runs on a cluster started for it
-    and closed after it, so that no idle cluster shares the bare runs' process. Per
-    round: the per-run overhead of one worker against the bare runs and the parallel
-    efficiency of two workers against one; the figures are the medians over rounds."""
-    from baxter_nash.analysis import IndefiniteWeightWarning
-    from baxter_nash.diagrams.run.simulate import simulate
+    as bare `simulate` calls in this process. This machine's speed drifts by up to 2x
+    within minutes, so each campaign is bracketed by bare runs, just before and just
+    after it, and compared with their mean: per round, bare, one worker, bare, two
+    workers, bare. Each campaign runs on a cluster started for it and closed after it
+    (its start timed apart), so that no idle cluster shares the bare runs' process.
+    Per round: the per-run overhead of one worker against its bracket, and the parallel
+    efficiency of two workers against one, each against its own bracket (the machine's
+    speed at that moment); the figures are the medians over `rounds` rounds."""
     out = {"runs": runs, "duration_s": duration, "rounds": rounds}
     rows, starts = [], {1: [], 2: []}
     with tempfile.TemporaryDirectory() as tmp:
         plan = _plan(runs, duration, tmp)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", IndefiniteWeightWarning)
-            simulate(plan.runs()[0].scenario)          # warm: imports, plan, caches
+        _simulate(plan.runs()[0].scenario)             # warm: imports, plan, caches
         for r in range(rounds):
-            bare = bare_seconds_per_run(plan)
-            per_run = {}
+            bare, per_run = [bare_seconds_per_run(plan)], {}
             for w in (1, 2):
                 start_s, wall = _campaign_on_new_cluster(plan, w, Path(tmp) / f"w{w}r{r}")
                 starts[w].append(start_s)
                 per_run[w] = wall / runs
-            rows.append({"bare_simulate_s_per_run": bare, "one_worker_s_per_run": per_run[1],
-                         "two_workers_s_per_run": per_run[2],
-                         "overhead_fraction_of_bare_run": per_run[1] / bare - 1.0,
-                         "parallel_efficiency": per_run[1] / (2.0 * per_run[2])})
+                bare.append(bare_seconds_per_run(plan))
+            rows.append(_round(bare, per_run))
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)
@@ -88,3 +88,15 @@ def bench_campaign(runs=32, duration=4.0, rounds=3):
                           "runs_per_s": 1.0 / out[k]}
                       for w, k in ((1, "one_worker_s_per_run"), (2, "two_workers_s_per_run"))}
     return out
+
+
+def _round(bare, per_run):
+    """One round's figures from its three bare measurements (before one worker, between,
+    after two workers) and the two campaigns' wall time per run."""
+    one_ref, two_ref = (bare[0] + bare[1]) / 2, (bare[1] + bare[2]) / 2
+    one, two = per_run[1] / one_ref, per_run[2] / two_ref     # in bare runs' time
+    return {"bare_simulate_s_per_run": statistics.mean(bare),
+            "bare_spread": max(bare) / min(bare) - 1.0,
+            "one_worker_s_per_run": per_run[1], "two_workers_s_per_run": per_run[2],
+            "overhead_fraction_of_bare_run": one - 1.0,
+            "parallel_efficiency": one / (2.0 * two)}

@@ -18,7 +18,7 @@ class ContactMonitor(LeafSystem):
     def __init__(self, fingers, block, obstacle, period):
         super().__init__()
         self.fingers = set(int(b) for b in fingers)
-        self.block, self.obstacle = int(block), int(obstacle)
+        self.obstacle_pair = {int(block), int(obstacle)}
         self.contact_results = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults()))
         index = self.DeclareDiscreteState(BasicVector([0.0, NEVER, 0.0]))
@@ -26,17 +26,23 @@ class ContactMonitor(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self.Update)
 
     def Update(self, context, discrete_state):
-        record = discrete_state.get_mutable_vector(0).get_mutable_value()
-        record[:] = context.get_discrete_state(0).get_value()
+        finger, first, deepest = context.get_discrete_state(0).get_value().tolist()
         results = self.contact_results.Eval(context)
-        fingers, obstacle_pair = self.fingers, {self.block, self.obstacle}
+        pair = results.point_pair_contact_info
         for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
+            info = pair(i)
             depth = info.point_pair().depth
-            a, b = int(info.bodyA_index()), int(info.bodyB_index())
-            if depth > record[2]:
-                record[2] = depth
-            if (a in fingers or b in fingers) and depth > record[0]:
-                record[0] = depth
-            if record[1] == NEVER and {a, b} == obstacle_pair:
-                record[1] = context.get_time()
+            if depth > deepest:
+                deepest = depth
+            if depth <= finger and first != NEVER:
+                continue                  # the bodies cannot change the record
+            a = int(info.bodyA_index())
+            if a in self.fingers:
+                finger = max(finger, depth)
+                continue
+            b = int(info.bodyB_index())
+            if b in self.fingers:
+                finger = max(finger, depth)
+            elif first == NEVER and {a, b} == self.obstacle_pair:
+                first = context.get_time()
+        discrete_state.set_value(0, [finger, first, deepest])

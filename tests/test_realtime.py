@@ -211,3 +211,40 @@ def test_robot_and_drive_together_track_as_the_in_process_twin(measured):
     measured("max |q_two_processes - q_in_process| over 2 s [rad]", gap)
     assert gap < 0.01
     assert gap < 0.2 * np.abs(twin.q_des - twin.q).max()
+
+
+@pytest.mark.parametrize("faults", ["", "state_faults: {pause_at_s: 10.0, pause_for_s: 0.1}"],
+                         ids=["drake_sender", "fault_injecting_publisher"])
+def test_a_joint_state_is_stamped_with_the_instant_it_was_read(faults):
+    """Noise-free sensors: the state published at t (the k-th message, t = k h) is the
+    plant's true position at t - h exactly, and its stamp is that instant, one sensor
+    period before it was sent (the receipt, in this process, follows at once)."""
+    import drake
+    from baxter_nash.diagrams.realtime.robot import build_robot
+    from baxter_nash.diagrams.realtime.runner import make_simulator
+    from baxter_nash.diagrams.scenario import load_scenario
+    cfg = load_scenario("scenarios/realtime.yaml", [
+        "duration: 1.0", "log_period: 0.002",
+        f"robot_interface: {{lcm_url: 'memq://', wait_for_robot_s: 0.0, {faults}}}",
+        "hardware: {position_noise_rad: 0.0, encoder_ticks: 0, backlash_rad: [0, 0, 0, 0, 0, "
+        "0, 0]}"])
+    h, (age, _) = cfg.hardware.sensor_period, cfg.hardware.latency_samples()
+    assert age == h
+    lcm = DrakeLcm("memq://")
+    robot = build_robot(cfg, lcm, 2.0)
+    received = []
+    lcm.Subscribe(cfg.robot_interface.channels.state, lambda data: received.append(
+        (drake.lcmt_iiwa_status.decode(data), time.time())))
+    sim = make_simulator(robot, cfg.seed)
+    sim.Initialize()
+    for k in range(1, 101):
+        sim.AdvanceTo(k * h)
+        lcm.HandleSubscriptions(0)
+    log = robot.loggers["state"].FindLog(sim.get_context())
+    t, q = log.sample_times(), log.data()[:cfg.n_joints].T
+    assert len(received) == 101 and np.allclose(np.diff(t), h)      # at 0, h, ..., 100 h
+    for k, (msg, _) in enumerate(received[1:], start=1):
+        read = np.flatnonzero(np.isclose(t, k * h - age))[0]
+        assert np.array_equal(msg.joint_position_measured, q[read]), k
+    waited = np.array([arrived - msg.utime * 1e-6 for msg, arrived in received])
+    assert np.all(waited >= age - 1e-5) and np.median(waited) < age + 0.005, waited

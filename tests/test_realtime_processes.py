@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from baxter_nash.diagrams.scenario import load_scenario
+
 pytestmark = pytest.mark.wallclock     # scripts/test.sh runs these alone
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -121,12 +123,14 @@ def test_a_paused_state_stream_holds_then_tracking_resumes(tmp_path, measured):
     last_before = series["stamp"][held]
     assert np.all(last_before == last_before[0])             # one state held throughout
     # The hold lasts from the held state's age passing the 20 ms timeout to the next state:
-    # the gap between their (wall-clock) stamps less the timeout, to a few 2 ms ticks. The
-    # gap is about the 50 ms pause, less where a lagging robot catches up during it.
+    # the gap between their (wall-clock) stamps less the timeout, plus the age a state
+    # already has when sent (a sensor period: it is stamped when read), to a few 2 ms
+    # ticks. The gap is about the 50 ms pause, less where a lagging robot catches up.
     gap = series["stamp"][series["t_tick"] > end][0] - last_before[0]
     measured("the gap in the states' stamps [s]", gap)
     assert 0.02 < gap <= 0.05 + 0.02
-    assert abs(longest - (gap - 0.02)) <= 3 * 0.002
+    read_age = load_scenario(str(ROOT / "scenarios/realtime.yaml")).hardware.latency_samples()[0]
+    assert abs(longest - (gap - 0.02 + read_age)) <= 3 * 0.002
     after = series["t_tick"] > max(b for a, b in episodes) + 0.05
     assert np.all(series["mode"][after] == 0)                # torque mode again
     error = np.abs(series["q_des"] - series["q_measured"]).max(axis=1)
@@ -171,7 +175,6 @@ def test_a_restarted_controller_picks_the_task_up_where_the_robot_is(tmp_path, m
     measured("the second drive's start: task time [s], its distance from the arm [rad]",
              [second["task_start_s"], start_gap])
     from baxter_nash.diagrams.loop.closed_loop import scenario_plan
-    from baxter_nash.diagrams.scenario import load_scenario
     plan = scenario_plan(load_scenario(str(ROOT / "scenarios/realtime.yaml")))
     to_the_start = np.abs(plan.trajectory.eval(0.0)[0] - series["q_measured"][0]).max()
     measured("the arm's distance from the task's start [rad]", to_the_start)

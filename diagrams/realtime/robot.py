@@ -4,6 +4,7 @@ torque-mode interface, in one Drake Diagram talking LCM.
     command (LCM) ─► [TorqueInterface: torque / position / holding] ─► [twin] ─► arm
     suppress (LCM) ──┘         ▲ measured state         gravity_gate ─┘
     joint state (LCM) ◄── [JointStatePublisher, sensor rate] ◄── twin's sensors
+                          stamped with the instant each state was read
 
 The robot always compensates gravity with its own model (the twin's gravity_model,
 gravity_model_error) unless the controller suppresses it, and always clips at the
@@ -122,13 +123,15 @@ class StatePorts:
     position_commanded: typing.Any
 
 
-def _add_state_publisher(builder, lcm, channel, n, period, lost, ports):
+def _add_state_publisher(builder, lcm, channel, n, period, lost, ports, age):
     """The joint-state stream: Drake's IiwaStatusSender and LcmPublisherSystem, or, with
     faults to inject (`lost` per tick), the JointStatePublisher that can lose messages.
-    The stamps are the wall clock when sent."""
+    Each is stamped with the instant its state was measured (header.stamp, see
+    diagrams.hardware.messages): a state published at t was read `age` s before
+    (Hardware.latency_samples), so the stamp is the wall clock when sent less `age`."""
     if lost is not None:
         publisher = builder.AddNamedSystem("joint_state_publisher", JointStatePublisher(
-            lcm, channel, n, period, lost))
+            lcm, channel, n, period, lost, age))
         for name in ("torque_commanded", "torque_measured", "gravity", "position_commanded"):
             builder.Connect(getattr(ports, name), getattr(publisher, name))
         builder.Connect(ports.measured, publisher.measured_state)
@@ -144,7 +147,7 @@ def _add_state_publisher(builder, lcm, channel, n, period, lost, ports):
     builder.Connect(ports.torque_commanded, sender.get_torque_commanded_input_port())
     builder.Connect(ports.torque_measured, sender.get_torque_measured_input_port())
     builder.Connect(ports.gravity, sender.get_torque_external_input_port())
-    clock = builder.AddNamedSystem("stamp_clock", WallClock())
+    clock = builder.AddNamedSystem("stamp_clock", WallClock(age))
     builder.Connect(clock.GetOutputPort("epoch_time"), sender.get_time_measured_input_port())
     publish = builder.AddNamedSystem("joint_state_lcm", LcmPublisherSystem.Make(
         channel, drake.lcmt_iiwa_status, lcm, publish_period=period, use_cpp_serializer=True))
@@ -193,7 +196,8 @@ def build_robot(scenario, lcm, duration):
                                          torque_measured=applied,
                                          gravity=twin.GetOutputPort("robot_gravity"),
                                          position_commanded=interface.GetOutputPort(
-                                             "position_commanded")))
+                                             "position_commanded")),
+                         hw.latency_samples()[0])
     state = parts.plant.get_state_output_port(parts.arm)
     loggers = {name: LogVectorOutput(port, builder, period) for name, port, period in (
         ("state", state, scenario.log_period), ("measured_state", hardware.measured,

@@ -152,3 +152,39 @@ def test_the_papers_law_does_the_task_on_the_twin_consistent_with_its_experiment
     assert b["distance_to_marker_m"] <= 0.01 and b["carried_rotation_deg"] <= 2.0
     assert np.max(np.abs(run.q - run.q_des)) < 0.5
     assert np.all(np.abs(final) > 1e-4)
+
+
+@pytest.mark.parametrize("gap_mm, touches", [(-2.0, True), (3.0, False), (30.0, False)])
+def test_the_first_block_obstacle_contact_is_recorded_at_its_step(gap_mm, touches):
+    """The block set beside the obstacle's +y face, `gap_mm` away (negative: into it), on
+    the table: the monitor records the first contact at the step where the plant's own
+    contact results first hold the block-obstacle pair (read here, pair by pair), and
+    never where they do not."""
+    from pydrake.math import RigidTransform
+    from baxter_nash.diagrams.loop.closed_loop import build_closed_loop
+    from baxter_nash.diagrams.run.simulate import make_simulator
+    from baxter_nash.systems.contact_monitor import NEVER
+    loop = build_closed_loop(diagrams.load_scenario(PICK), log=False)
+    plant, scene_instance = loop.plant, loop.world_parts.scene
+    block, obstacle = (plant.GetBodyByName(n, scene_instance) for n in ("block", "obstacle"))
+    sim = make_simulator(loop)
+    ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    y = scene.OBSTACLE_XY[1] + scene.OBSTACLE_SIZE[1] / 2 + scene.BLOCK_SIZE / 2 + gap_mm / 1e3
+    z = plant.EvalBodyPoseInWorld(ctx, block).translation()[2]
+    plant.SetFreeBodyPose(ctx, block, RigidTransform([scene.OBSTACLE_XY[0], y, z]))
+    monitor = loop.diagram.GetSubsystemByName("contact_monitor")
+    pair = {int(block.index()), int(obstacle.index())}
+    first_seen = None
+    sim.Initialize()
+    for k in range(1, 21):
+        results = plant.get_contact_results_output_port().Eval(plant.GetMyContextFromRoot(
+            sim.get_context()))
+        bodies = [{int(results.point_pair_contact_info(i).bodyA_index()),
+                   int(results.point_pair_contact_info(i).bodyB_index())}
+                  for i in range(results.num_point_pair_contacts())]
+        if first_seen is None and pair in bodies:
+            first_seen = sim.get_context().get_time()
+        sim.AdvanceTo(k * 1e-3)
+    record = monitor.record.Eval(monitor.GetMyContextFromRoot(sim.get_context()))
+    assert (first_seen is not None) == touches
+    assert record[1] == (first_seen if touches else NEVER)

@@ -38,8 +38,8 @@ DASHBOARD = ":0"     # a free port: None still binds 8787, and a second campaign
 # 1 ms, the memory read every 100 ms, the system's counters with the disk's every 0.5 s,
 # the event loop's tick every 20 ms) costs CPU the runs need when a worker has each core,
 # and each wake-up takes the GIL from the running task: off, or rarer, for our
-# LocalCluster (measured in a worker: 5.5 ms of other threads' CPU per 0.12 s run with
-# only the first three changed, 3.8 ms with all).
+# LocalCluster (measured in a worker: 5.2 to 6.3 ms of other threads' CPU per 0.12 s run
+# with only the first three changed, 3.8 to 4.2 ms with all).
 QUIET_WORKERS = {"distributed.worker.profile.enabled": False,
                  "distributed.admin.system-monitor.gil.enabled": False,
                  "distributed.worker.memory.monitor-interval": "1s",

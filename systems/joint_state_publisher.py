@@ -3,13 +3,11 @@ with the wall-clock time of its sample, and the faults a test injects (lost mess
 a pause). Drake's LcmPublisherSystem publishes every period without fail; this one may
 not, which is what it is for.
 
-The stamp is the instant the state was read, as a ROS header's: the wall clock
-(time.time()) when the message is sent less the state's age then (`age_s`).
+The stamp is input `time_measured` (s since the epoch), as Drake's IiwaStatusSender
+takes it: the robot feeds both the same WallClock, the instant the state was read.
 """
 
 from __future__ import annotations
-
-import time
 
 import drake
 import numpy as np
@@ -18,20 +16,20 @@ from pydrake.systems.framework import LeafSystem
 
 class JointStatePublisher(LeafSystem):
     """Inputs `measured_state` ([q; v]), `torque_commanded`, `torque_measured`,
-    `gravity` and `position_commanded` (n each); publishes on `channel` every `period`
-    unless the tick is lost (`lost`: a boolean per tick, or None), stamped `age_s` before
-    it is sent."""
+    `gravity`, `position_commanded` (n each) and `time_measured` (1: the stamp, s);
+    publishes on `channel` every `period` unless the tick is lost (`lost`: a boolean per
+    tick, or None)."""
 
-    def __init__(self, lcm, channel, n, period, lost=None, age_s=0.0):
+    def __init__(self, lcm, channel, n, period, lost=None):
         LeafSystem.__init__(self)
         self.lcm, self.channel, self.n, self.period = lcm, channel, n, float(period)
-        self.age_s = float(age_s)
         self.lost = np.zeros(0, dtype=bool) if lost is None else np.asarray(lost, dtype=bool)
         self.measured_state = self.DeclareVectorInputPort("measured_state", 2 * n)
         self.torque_commanded = self.DeclareVectorInputPort("torque_commanded", n)
         self.torque_measured = self.DeclareVectorInputPort("torque_measured", n)
         self.gravity = self.DeclareVectorInputPort("gravity", n)
         self.position_commanded = self.DeclareVectorInputPort("position_commanded", n)
+        self.time_measured = self.DeclareVectorInputPort("time_measured", 1)
         self.DeclarePeriodicPublishEvent(self.period, 0.0, self.Publish)
 
     def Publish(self, context):
@@ -41,7 +39,7 @@ class JointStatePublisher(LeafSystem):
             return
         x = self.measured_state.Eval(context)
         msg = drake.lcmt_iiwa_status()
-        msg.utime = int(round((time.time() - self.age_s) * 1e6))
+        msg.utime = int(round(self.time_measured.Eval(context)[0] * 1e6))
         msg.num_joints = self.n
         msg.joint_position_measured = list(x[:self.n])
         msg.joint_velocity_estimated = list(x[self.n:])

@@ -179,9 +179,9 @@ def test_the_first_block_obstacle_contact_is_recorded_at_its_step(gap_mm, touche
     for k in range(1, 21):
         results = plant.get_contact_results_output_port().Eval(plant.GetMyContextFromRoot(
             sim.get_context()))
-        bodies = [{int(results.point_pair_contact_info(i).bodyA_index()),
-                   int(results.point_pair_contact_info(i).bodyB_index())}
-                  for i in range(results.num_point_pair_contacts())]
+        infos = [results.point_pair_contact_info(i)
+                 for i in range(results.num_point_pair_contacts())]
+        bodies = [{int(info.bodyA_index()), int(info.bodyB_index())} for info in infos]
         if first_seen is None and pair in bodies:
             first_seen = sim.get_context().get_time()
         sim.AdvanceTo(k * 1e-3)

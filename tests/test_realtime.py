@@ -4,6 +4,7 @@ against the in-process twin."""
 
 import time
 
+import drake
 import numpy as np
 import pytest
 from pydrake.lcm import DrakeLcm
@@ -219,7 +220,6 @@ def test_a_joint_state_is_stamped_with_the_instant_it_was_read(faults):
     """Noise-free sensors: the state published at t (the k-th message, t = k h) is the
     plant's true position at t - h exactly, and its stamp is that instant, one sensor
     period before it was sent (the receipt, in this process, follows at once)."""
-    import drake
     from baxter_nash.diagrams.realtime.robot import build_robot
     from baxter_nash.diagrams.realtime.runner import make_simulator
     from baxter_nash.diagrams.scenario import load_scenario

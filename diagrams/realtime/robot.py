@@ -129,12 +129,14 @@ def _add_state_publisher(builder, lcm, channel, n, period, lost, ports, age):
     Each is stamped with the instant its state was measured (header.stamp, see
     diagrams.hardware.messages): a state published at t was read `age` s before
     (Hardware.latency_samples), so the stamp is the wall clock when sent less `age`."""
+    clock = builder.AddNamedSystem("stamp_clock", WallClock(age))
     if lost is not None:
         publisher = builder.AddNamedSystem("joint_state_publisher", JointStatePublisher(
-            lcm, channel, n, period, lost, age))
+            lcm, channel, n, period, lost))
         for name in ("torque_commanded", "torque_measured", "gravity", "position_commanded"):
             builder.Connect(getattr(ports, name), getattr(publisher, name))
         builder.Connect(ports.measured, publisher.measured_state)
+        builder.Connect(clock.GetOutputPort("epoch_time"), publisher.time_measured)
         return
     from pydrake.manipulation import IiwaStatusSender
     from pydrake.systems.lcm import LcmPublisherSystem
@@ -147,7 +149,6 @@ def _add_state_publisher(builder, lcm, channel, n, period, lost, ports, age):
     builder.Connect(ports.torque_commanded, sender.get_torque_commanded_input_port())
     builder.Connect(ports.torque_measured, sender.get_torque_measured_input_port())
     builder.Connect(ports.gravity, sender.get_torque_external_input_port())
-    clock = builder.AddNamedSystem("stamp_clock", WallClock(age))
     builder.Connect(clock.GetOutputPort("epoch_time"), sender.get_time_measured_input_port())
     publish = builder.AddNamedSystem("joint_state_lcm", LcmPublisherSystem.Make(
         channel, drake.lcmt_iiwa_status, lcm, publish_period=period, use_cpp_serializer=True))

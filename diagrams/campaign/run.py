@@ -166,17 +166,16 @@ def dask_client(workers=None, scheduler=None):
 def warm_worker():
     """Import what a run needs and simulate the default scenario's first 0.1 s, once per
     worker as the cluster starts (about 2 s a process, which each worker's first run
-    would otherwise pay); returns the warm run's status ("ok"), and raises where it
-    fails, since every run would then fail too."""
+    would otherwise pay), as `execute` runs a run; returns the warm run's status ("ok"),
+    and raises where it failed, since every run would then fail too."""
     import dataclasses
-    from baxter_nash.analysis import IndefiniteWeightWarning
-    from baxter_nash.diagrams.run.simulate import simulate
-    from baxter_nash.diagrams.scenario import Scenario
     from baxter_nash.analysis.threads import one_blas_thread
-    with warnings.catch_warnings(), one_blas_thread():
-        warnings.simplefilter("ignore", IndefiniteWeightWarning)
-        result = simulate(dataclasses.replace(Scenario(), duration=WARM_DURATION_S))
-    return result.metrics["status"]["status"]
+    from baxter_nash.diagrams.scenario import Scenario
+    with one_blas_thread():
+        row = run_row(dataclasses.replace(Scenario(), duration=WARM_DURATION_S))
+    if row["status"] != "ok":
+        raise RuntimeError(f"the campaign worker's warm run failed: {row.get('error')}")
+    return row["status"]
 
 
 @contextlib.contextmanager

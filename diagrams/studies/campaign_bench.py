@@ -83,7 +83,6 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)
-    out["overhead_s_per_run"] = out["one_worker_s_per_run"] - out["bare_simulate_s_per_run"]
     out["workers"] = {w: {"cluster_start_s": statistics.median(starts[w]),
                           "runs_per_s": 1.0 / out[k]}
                       for w, k in ((1, "one_worker_s_per_run"), (2, "two_workers_s_per_run"))}
@@ -98,5 +97,6 @@ def _round(bare, per_run):
     return {"bare_simulate_s_per_run": statistics.mean(bare),
             "bare_spread": max(bare) / min(bare) - 1.0,
             "one_worker_s_per_run": per_run[1], "two_workers_s_per_run": per_run[2],
+            "overhead_s_per_run": per_run[1] - one_ref,
             "overhead_fraction_of_bare_run": one - 1.0,
             "parallel_efficiency": one / (2.0 * two)}

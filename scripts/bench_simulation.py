@@ -3,7 +3,8 @@
 the loops against the simplest all-C++ Drake loop of the same law (interleaved, one process;
 `run` on the default scenario, and beside it the paper's preset),
 the Nash solve against Drake's LQR (also with both cores busy), the contact main job, a
-campaign's overhead and parallel efficiency; the reference loops' code is in that module.
+campaign's overhead and parallel efficiency at runs of 2, 4 and 8 simulated s (the worst
+counts); the reference loops' code is in that module.
 
     .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--campaign-runs 16]
         [--no-contact] [--out FILE]

@@ -295,26 +295,39 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
         "campaign": None,
     }
     if campaign_runs:
-        from baxter_nash.diagrams.studies.campaign_bench import bench_campaign
-        result["campaign"] = bench_campaign(campaign_runs)
+        result["campaign"] = campaign_beside(campaign_runs)
     result["threads"] = _thread_pools()
     result["targets"] = verdicts(headline_figures(result))
     return result
+
+
+CAMPAIGN_RUN_LENGTHS_S = (2.0, 4.0, 8.0)   # simulated s a run: the point and either side
+
+
+def campaign_beside(runs, lengths=CAMPAIGN_RUN_LENGTHS_S):
+    """The campaign benchmark (campaign_bench.bench_campaign) at each run length, so that
+    a target is held across run lengths and not at one: the headline figures are the
+    worst over them."""
+    from baxter_nash.diagrams.studies.campaign_bench import bench_campaign
+    return {"by_run_length": {f"{d:g} s": bench_campaign(runs, d) for d in lengths}}
 
 
 def headline_figures(result):
     """The figures the targets bound, from a benchmark's result."""
     solve, contact, campaign = result["nash_solve"], result["contact_main_job"], \
         result["campaign"]
+    ratios = result["rtf_ratio_nash_over_cpp"]
     return {
-        "run_over_simplest_cpp": result["rtf_ratio_nash_over_cpp"]["ideal_run"],
+        "run_over_simplest_cpp": min(ratios[k] for k in ("ideal_run", "beside_run")
+                                     if k in ratios),      # the scenario and beside it
         "nash_solve_over_lqr": solve["ratio"],
         "nash_solve_max_ms_two_busy_processes":
             solve["under_two_busy_processes"]["as_solved"]["max_ms"],
         "contact_main_job_real_time_factor": contact and contact["real_time_factor"],
-        "campaign_overhead_fraction_of_bare_run": campaign and
-            campaign["overhead_fraction_of_bare_run"],
-        "campaign_parallel_efficiency_two_workers": campaign and campaign["parallel_efficiency"],
+        "campaign_overhead_fraction_of_bare_run": campaign and max(
+            c["overhead_fraction_of_bare_run"] for c in campaign["by_run_length"].values()),
+        "campaign_parallel_efficiency_two_workers": campaign and min(
+            c["parallel_efficiency"] for c in campaign["by_run_length"].values()),
     }
 
 

@@ -116,6 +116,18 @@ def test_the_contact_world_needs_a_discrete_plant():
                             world=diagrams.Contact(diagrams.Grasp(finger_force_n=-1.0))).validate()
 
 
+@pytest.mark.parametrize("grasp, message", [
+    ({"finger_speed_m_s": 0.0}, r"grasp.finger_speed_m_s: 0.0 is invalid; it must be > 0"),
+    ({"finger_speed_m_s": 2.0}, r"grasp.finger_speed_m_s: 2.0 is invalid; it must be at most 1"),
+    # (0.04 - (0.025 - 2 x 15 / 2000)) / 0.05 = 0.6 s to close at 5 cm/s
+    ({"finger_speed_m_s": 0.05, "dwell_s": 0.5},
+     r"grasp.dwell_s: 0.5 is shorter than the fingers' close \(0.6 s at finger_speed_m_s "
+     r"0.05\); give dwell_s at least 0.6")])
+def test_the_fingers_must_close_within_the_dwell(grasp, message):
+    with pytest.raises(diagrams.ConfigError, match=message):
+        _pick(**grasp).validate()
+
+
 def test_the_contact_world_on_the_twin_runs_beside_its_ideal_contact_run(tmp_path, capsys):
     """`run` on the contact world with a hardware section also runs the ideal arm; that
     run keeps the discrete plant its contact needs (a continuous one is refused)."""
@@ -188,3 +200,22 @@ def test_the_first_block_obstacle_contact_is_recorded_at_its_step(gap_mm, touche
     record = monitor.record.Eval(monitor.GetMyContextFromRoot(sim.get_context()))
     assert (first_seen is not None) == touches
     assert record[1] == (first_seen if touches else NEVER)
+
+
+@pytest.mark.parametrize("speed", [0.1, 0.123, 0.157])
+def test_a_finger_meets_the_block_no_deeper_than_its_speed_allows(speed, measured):
+    """A discrete step of h finds a closing finger's first contact at most v h deep; it
+    then stops within v sqrt(m / k) (its kinetic energy into the pad's stiffness) and the
+    squeeze sinks it by at most F / k (the whole force on one sphere): so the deepest
+    finger penetration is bounded by the closing speed, at any phase of the step the face
+    is crossed at (three speeds, three phases). k: the pad's and the block's point
+    stiffnesses in series."""
+    scenario = dataclasses.replace(_pick(finger_speed_m_s=speed), duration=4.8).validate()
+    run = diagrams.simulate(scenario)
+    grasp, h = scenario.world.grasp, scenario.plant_config.time_step
+    k = scene.CONTACT_STIFFNESS / 2
+    bound = speed * h + speed * np.sqrt(scene.FINGER_MASS / k) + grasp.finger_force_n / k
+    depth = run.metrics["block"]["max_finger_penetration_m"]
+    measured(f"finger at {speed} m/s: deepest penetration, bound (mm)", [1e3 * depth, 1e3 * bound])
+    assert run.loop.plan.grasp_time + grasp.closing_s() < scenario.duration
+    assert 0.0 < depth <= bound

@@ -4,8 +4,8 @@ A discrete MultibodyPlant (SAP) holds the true arm with the gripper of
 models.generate, the table, obstacle and place marker welded, and the block free with
 its mass and friction. The fingers are driven by a PD loop of Drake's primitives towards a
 scheduled opening, through a Saturation at the grasp force (a force-limited close),
-on the plan's timing: open until the arm reaches the block, closed through the lift
-and carry, open again at the place. After the lift the controller may know the block
+on the plan's timing: open until the arm reaches the block, closing at the fingers'
+speed and squeezing through the lift and carry, released and opening at the place. After the lift the controller may know the block
 (`Grasp.payload_known`, systems.KnownPayload adds its weight), or not (the arm sags).
 """
 
@@ -34,6 +34,7 @@ from baxter_nash.diagrams.world.welded import Welded
 
 FINGER_KP, FINGER_KD = 2000.0, 4.0     # N/m, N s/m: the fingers' position loop
 OPEN = 0.04                            # m, each finger's half-opening when open
+FINGER_SPEED_MAX = 1.0                 # m/s: faster, a 1 ms step meets the block 1 mm deep
 
 
 @dataclass
@@ -41,6 +42,8 @@ class Grasp:
     """The contact world's grasp (`world: !Contact {grasp: ...}`).
 
     finger_force_n: each finger's force limit when closing on the block (N);
+    finger_speed_m_s: each finger's speed closing and opening (m/s; Baxter's is not
+      published): a discrete step of h meets the block up to speed * h deep;
     payload_known: after the lift the controller's model includes the block's weight;
     dwell_s: the arm rests this long at the block and at the place (the fingers move);
     hold_after_lift_s: an extra rest in the air after the lift (to measure the sag);
@@ -49,6 +52,7 @@ class Grasp:
     """
 
     finger_force_n: float = 15.0
+    finger_speed_m_s: float = 0.1
     payload_known: bool = True
     dwell_s: float = 1.0
     hold_after_lift_s: float = 0.0
@@ -57,13 +61,30 @@ class Grasp:
 
     def validate(self, prefix="grasp", force_limit=models.GRIPPER.force_limit):
         check_number(f"{prefix}.finger_force_n", self.finger_force_n, 0.0, force_limit)
+        check_number(f"{prefix}.finger_speed_m_s", self.finger_speed_m_s, 0.0,
+                     FINGER_SPEED_MAX)
         check_bool(f"{prefix}.payload_known", self.payload_known)
         check_number(f"{prefix}.dwell_s", self.dwell_s, 0.2, 10.0, low_open=False)
         check_number(f"{prefix}.hold_after_lift_s", self.hold_after_lift_s, 0.0, 30.0,
                      low_open=False)
         check_number(f"{prefix}.drop_distance_m", self.drop_distance_m, 0.0, 1.0)
         check_number(f"{prefix}.place_tolerance_m", self.place_tolerance_m, 0.0, 1.0)
+        close = self.closing_s()
+        if close > self.dwell_s:
+            raise ConfigError(
+                f"{prefix}.dwell_s: {self.dwell_s:g} is shorter than the fingers' close "
+                f"({close:.3g} s at finger_speed_m_s {self.finger_speed_m_s:g}); give "
+                f"dwell_s at least {math.ceil(close * 100) / 100:g} or a faster finger speed")
         return self
+
+    def squeeze_opening(self):
+        """Each finger's target while it holds: inside the block's face by twice the
+        force limit's worth of the position loop, so that the limit sets the squeeze."""
+        return carry_opening() - 2.0 * self.finger_force_n / FINGER_KP
+
+    def closing_s(self):
+        """From the arrival at the block to the full squeeze, at the fingers' speed."""
+        return (OPEN - self.squeeze_opening()) / self.finger_speed_m_s
 
 
 def carry_opening():
@@ -93,23 +114,33 @@ def add_contact_world(builder, scenario):
                       description=scenario.arm_description)
 
 
-def finger_schedule(plan):
-    """[s_left, s_right, 0, 0](t): open, closed (0: the force limit decides) from the
-    arrival at the block to the arrival at the place, then open."""
-    breaks = [0.0, plan.grasp_time, plan.release_time, plan.release_time + 1.0]
-    s = [OPEN, 0.0, OPEN, OPEN]
-    samples = np.array([[v, v, 0.0, 0.0] for v in s]).T
-    return PiecewisePolynomial.ZeroOrderHold(breaks, samples)
+def finger_schedule(plan, grasp):
+    """Each finger's half-opening target s(t) (its rate, the velocity target): open until
+    the arm arrives at the block, then closing at the finger speed to the squeeze (the
+    force limit sets the grip), held through the lift and carry; at the place the
+    squeeze released at once (the target steps to the block's face) and the fingers
+    opening at the finger speed."""
+    hold, face, speed = grasp.squeeze_opening(), carry_opening(), grasp.finger_speed_m_s
+    closed = plan.grasp_time + grasp.closing_s()
+    opened = plan.release_time + (OPEN - face) / speed
+    s = PiecewisePolynomial.FirstOrderHold(
+        [0.0, plan.grasp_time, closed, plan.release_time],
+        np.full((2, 4), [OPEN, OPEN, hold, hold]))
+    s.ConcatenateInTime(PiecewisePolynomial.FirstOrderHold(
+        [plan.release_time, opened, opened + 1.0], np.full((2, 3), [face, OPEN, OPEN])))
+    return s
 
 
-def add_gripper_driver(builder, world, plan, force):
+def add_gripper_driver(builder, world, plan, grasp):
     """A PD loop on the fingers from Drake's primitives, its force clipped at the grasp
     force: f = kp (s_des - s) + kd (sdot_des - sdot). (Drake's PidController would add
     an integrator state, and with it a continuous state that makes the whole discrete
     loop integrate between its steps.)"""
     plant = world.plant
     n = plant.num_velocities(world.gripper)
-    target = builder.AddNamedSystem("finger_targets", TrajectorySource(finger_schedule(plan)))
+    force = grasp.finger_force_n
+    target = builder.AddNamedSystem("finger_targets",
+                                    TrajectorySource(finger_schedule(plan, grasp), 1))
     states = builder.AddNamedSystem("finger_states", Multiplexer([2 * n, 2 * n]))
     gains = np.hstack([FINGER_KP * np.eye(n), FINGER_KD * np.eye(n)])
     pd = builder.AddNamedSystem("finger_controller", MatrixGain(np.hstack([gains, -gains])))
@@ -293,7 +324,7 @@ class Contact:
         """The fingers' driver and the contact monitor; the ports they log."""
         if plan is None:
             return {}
-        add_gripper_driver(builder, parts, plan, self.grasp.finger_force_n)
+        add_gripper_driver(builder, parts, plan, self.grasp)
         return contact_log_ports(parts, add_contact_monitor(builder, parts, grasp_period))
 
     def set_initial_state(self, parts, plant_context):

@@ -219,3 +219,29 @@ def test_a_finger_meets_the_block_no_deeper_than_its_speed_allows(speed, measure
     measured(f"finger at {speed} m/s: deepest penetration, bound (mm)", [1e3 * depth, 1e3 * bound])
     assert run.loop.plan.grasp_time + grasp.closing_s() < scenario.duration
     assert 0.0 < depth <= bound
+
+
+def _carry(offset_m, lift_m, slip_at=None):
+    """Synthetic poses over a 1 s carry: the tool point rising by lift_m, the block at
+    offset_m from it (held) or left on the table (lift_m of 0 for the block)."""
+    from pydrake.math import RigidTransform
+    t = np.linspace(0.0, 1.0, 101)
+    X_WT = [RigidTransform([0.7, 0.5, -0.15 + 0.2 * s]) for s in t]
+    X_WB = [RigidTransform([0.7, 0.5 + offset_m, -0.15 + lift_m * s
+                            - (0.0 if slip_at is None or s < slip_at else 0.2 * (s - slip_at))])
+            for s in t]
+    plan = type("Plan", (), {"grasp_end": 0.0, "release_time": 1.0})
+    return diagrams.world.contact._carried(t, X_WT, X_WB, plan, drop_distance=0.02)
+
+
+def test_a_block_held_off_the_grasp_point_and_lifted_counts_as_grasped():
+    """In the hand means lifted with the hand, wherever the fingers hold it; beside the
+    block means it stays on the table; dropped means it left its place in the hand."""
+    beside = _carry(offset_m=0.03, lift_m=0.0)
+    off_point = _carry(offset_m=0.03, lift_m=0.2)
+    slipped = _carry(offset_m=0.001, lift_m=0.2, slip_at=0.5)
+    assert not beside["grasped"]
+    assert off_point["grasped"] and not off_point["block_dropped"]
+    assert off_point["carried_translation_m"] == pytest.approx(0.0, abs=1e-12)
+    assert slipped["grasped"] and slipped["block_dropped"]
+    assert slipped["dropped_at_s"] == pytest.approx(0.61)     # 0.2 (s - 0.5) > 0.02 m

@@ -206,21 +206,25 @@ def _angle(R):
 
 def _carried(t, X_WT, X_WB, plan, drop_distance):
     """Whether the block was in the hand at the lift, how it moved in the hand while
-    carried, and when and where it was lost if it was."""
+    carried, and when and where it was lost if it was. In the hand: at the grasp point
+    (within `drop_distance`) at the lift, or held elsewhere between the fingers and
+    lifted with them (a block half its size higher without leaving its place in the
+    hand); lost: moved in the hand by more than `drop_distance` from where it was held."""
     window = np.nonzero((t >= plan.grasp_end) & (t <= plan.release_time))[0]
     none = dict(carried_translation_m=None, carried_rotation_deg=None, block_dropped=False,
                 dropped_at_s=None, dropped_at_m=None)
     if not window.size:
         return dict(grasped=False, **none)
     rel = [X_WT[k].inverse() @ X_WB[k] for k in window]
-    gaps = [float(np.linalg.norm(r.translation())) for r in rel]
-    if gaps[0] > drop_distance:                  # the fingers closed beside the block
-        return dict(grasped=False, **none)
     first = rel[0]
     moved = [float(np.linalg.norm(r.translation() - first.translation())) for r in rel]
+    dropped = next((j for j, m in enumerate(moved) if m > drop_distance), len(moved))
+    rise = [X_WB[k].translation()[2] - X_WB[window[0]].translation()[2] for k in window]
+    lifted_in_hand = max(rise[:dropped], default=0.0) > scene.BLOCK_SIZE / 2
+    if np.linalg.norm(first.translation()) > drop_distance and not lifted_in_hand:
+        return dict(grasped=False, **none)       # the fingers closed beside the block
     turned = [_angle(first.rotation().inverse() @ r.rotation()) for r in rel]
-    dropped = next((j for j, g in enumerate(gaps) if g > drop_distance), None)
-    k = None if dropped is None else window[dropped]
+    k = None if dropped == len(moved) else window[dropped]
     return dict(grasped=True, carried_translation_m=max(moved), carried_rotation_deg=max(turned),
                 block_dropped=k is not None, dropped_at_s=None if k is None else float(t[k]),
                 dropped_at_m=None if k is None else X_WB[k].translation().tolist())

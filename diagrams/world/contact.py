@@ -5,8 +5,9 @@ models.generate, the table, obstacle and place marker welded, and the block free
 its mass and friction. The fingers are driven by a PD loop of Drake's primitives towards a
 scheduled opening, through a Saturation at the grasp force (a force-limited close),
 on the plan's timing: open until the arm reaches the block, closing at the fingers'
-speed and squeezing through the lift and carry, released and opening at the place. After the lift the controller may know the block
-(`Grasp.payload_known`, systems.KnownPayload adds its weight), or not (the arm sags).
+speed and squeezing through the lift and carry, released and opening at the place.
+After the lift the controller may know the block (`Grasp.payload_known`,
+systems.KnownPayload adds its weight), or not (the arm sags).
 """
 
 import dataclasses

@@ -1,7 +1,11 @@
 """What scripts/bench_campaign.py measures: a campaign's throughput with 1 and 2 local
 workers, the parallel efficiency, and the per-run overhead against bare `simulate` calls
-of the same scenarios in one process."""
+of the same scenarios in one process; beside them, the machine's own two-core scaling
+(two processes of bare runs at once against one alone), the bound under which the
+campaign's parallel efficiency is measured."""
 
+import concurrent.futures
+import multiprocessing
 import statistics
 import tempfile
 import time
@@ -47,6 +51,33 @@ def bare_seconds_per_run(plan):
     return (time.perf_counter() - start) / len(runs)
 
 
+def bare_batch_s_per_run(texts):
+    """Mean wall time of `simulate` over scenarios given as YAML text (a pool task)."""
+    from baxter_nash.diagrams.scenario import load_scenario_text
+    scenarios = [load_scenario_text(text, "benchmark run") for text in texts]
+    start = time.perf_counter()
+    for scenario in scenarios:
+        _simulate(scenario)
+    return (time.perf_counter() - start) / len(scenarios)
+
+
+def machine_parallel_efficiency(pool, texts):
+    """One pool process of bare runs alone, then two at once (one each): the time per run
+    alone over the mean of the two, 1 where the two cores do not slow each other."""
+    alone = pool.submit(bare_batch_s_per_run, texts).result()
+    both = [pool.submit(bare_batch_s_per_run, texts) for _ in range(2)]
+    return alone / statistics.mean(f.result() for f in both)
+
+
+def _bare_pool(texts):
+    """Two spawned processes, each warmed by a run (imports, first build)."""
+    pool = concurrent.futures.ProcessPoolExecutor(
+        2, mp_context=multiprocessing.get_context("spawn"))
+    for f in [pool.submit(bare_batch_s_per_run, texts[:1]) for _ in range(2)]:
+        f.result()
+    return pool
+
+
 def _campaign_on_new_cluster(plan, workers, out):
     """(cluster start s, campaign s): a campaign on a LocalCluster started for it (its
     start, and its workers' imports and warm run, timed apart)."""
@@ -66,20 +97,18 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
     (its start timed apart), so that no idle cluster shares the bare runs' process.
     Per round: the per-run overhead of one worker against its bracket, and the parallel
     efficiency of two workers against one, each against its own bracket (the machine's
-    speed at that moment); the figures are the medians over `rounds` rounds."""
+    speed at that moment); the figures are the medians over `rounds` rounds. After each
+    round, the machine's own scaling (`machine_parallel_efficiency`) on the same runs,
+    in two processes that are not the campaign's."""
+    from baxter_nash.diagrams.scenario import dump_scenario
     out = {"runs": runs, "duration_s": duration, "rounds": rounds}
-    rows, starts = [], {1: [], 2: []}
+    starts = {1: [], 2: []}
     with tempfile.TemporaryDirectory() as tmp:
         plan = _plan(runs, duration, tmp)
         _simulate(plan.runs()[0].scenario)             # warm: imports, plan, caches
-        for r in range(rounds):
-            bare, per_run = [bare_seconds_per_run(plan)], {}
-            for w in (1, 2):
-                start_s, wall = _campaign_on_new_cluster(plan, w, Path(tmp) / f"w{w}r{r}")
-                starts[w].append(start_s)
-                per_run[w] = wall / runs
-                bare.append(bare_seconds_per_run(plan))
-            rows.append(_round(bare, per_run))
+        texts = [dump_scenario(run.scenario) for run in plan.runs()]
+        with _bare_pool(texts) as pool:
+            rows = _rounds(plan, rounds, tmp, starts, pool, texts)
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)
@@ -87,6 +116,22 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
                           "runs_per_s": 1.0 / out[k]}
                       for w, k in ((1, "one_worker_s_per_run"), (2, "two_workers_s_per_run"))}
     return out
+
+
+def _rounds(plan, rounds, tmp, starts, pool, texts):
+    """Each round's figures (`_round`), with the machine's scaling measured after it."""
+    rows, runs = [], len(texts)
+    for r in range(rounds):
+        bare, per_run = [bare_seconds_per_run(plan)], {}
+        for w in (1, 2):
+            start_s, wall = _campaign_on_new_cluster(plan, w, Path(tmp) / f"w{w}r{r}")
+            starts[w].append(start_s)
+            per_run[w] = wall / runs
+            bare.append(bare_seconds_per_run(plan))
+        row = _round(bare, per_run)
+        row["machine_parallel_efficiency"] = machine_parallel_efficiency(pool, texts)
+        rows.append(row)
+    return rows
 
 
 def _round(bare, per_run):

@@ -7,6 +7,7 @@ import dataclasses
 import json
 
 import numpy as np
+import pytest
 
 from baxter_nash import diagrams
 from baxter_nash.analysis import games, solve_nash_care
@@ -112,6 +113,28 @@ def test_a_torn_row_line_is_skipped_and_the_rest_kept(tmp_path):
     assert not (tmp_path / PARTS).exists()
     assert sorted(ResultStore(tmp_path, create=False).done()) == [0, 1, 2]
 
+
+
+def test_the_campaign_benchmark_splits_the_overhead_outside_and_inside_the_runs():
+    """By hand: bare runs of 0.10, 0.12 and 0.11 s around the campaigns, 0.13 s a run on
+    one worker of which 0.12 s inside the run, 0.07 s a run on two."""
+    from baxter_nash.diagrams.studies.campaign_bench import _round
+    row = _round([0.10, 0.12, 0.11], {1: 0.13, 2: 0.07}, 0.12)
+    assert row["overhead_s_per_run"] == pytest.approx(0.02)
+    assert row["overhead_fraction_of_bare_run"] == pytest.approx(0.02 / 0.11)
+    assert row["outside_runs_s_per_run"] == pytest.approx(0.01)
+    assert row["outside_runs_fraction_of_bare_run"] == pytest.approx(0.01 / 0.11)
+    assert row["in_run_over_bare_run"] == pytest.approx(0.12 / 0.11)
+    assert row["parallel_efficiency"] == pytest.approx((0.13 / 0.11) / (2 * 0.07 / 0.115))
+
+
+def test_a_runs_own_time_lies_inside_its_campaigns(tmp_path):
+    """The in-run time the split uses is each row's own clock: a run of a campaign on a
+    worker cannot take longer than the campaign did per run."""
+    from baxter_nash.diagrams.studies.campaign_bench import _campaign_on_new_cluster, _plan
+    plan = _plan(2, 0.5, tmp_path)
+    start_s, wall, in_run = _campaign_on_new_cluster(plan, 1, tmp_path / "out")
+    assert start_s > 0 and 0 < in_run < wall / 2
 
 
 def test_a_campaign_worker_is_warmed_by_a_run_that_succeeds():

@@ -1,8 +1,9 @@
 """What scripts/bench_campaign.py measures: a campaign's throughput with 1 and 2 local
 workers, the parallel efficiency, and the per-run overhead against bare `simulate` calls
-of the same scenarios in one process; beside them, the machine's own two-core scaling
-(two processes of bare runs at once against one alone), the bound under which the
-campaign's parallel efficiency is measured."""
+of the same scenarios in one process, split into the part outside the runs (dispatch,
+the campaign's start and end) and the runs' own time in the worker; beside them, the
+machine's own two-core scaling (two processes of bare runs at once against one alone),
+the bound under which the campaign's parallel efficiency is measured."""
 
 import concurrent.futures
 import multiprocessing
@@ -79,13 +80,15 @@ def _bare_pool(texts):
 
 
 def _campaign_on_new_cluster(plan, workers, out):
-    """(cluster start s, campaign s): a campaign on a LocalCluster started for it (its
-    start, and its workers' imports and warm run, timed apart)."""
+    """(cluster start s, campaign s, mean s a run took inside its worker): a campaign on
+    a LocalCluster started for it (its start, and its workers' imports and warm run,
+    timed apart); the in-run time is each row's own `wall_time_s` (campaign.run.run_row)."""
     start = time.perf_counter()
     with dask_client(workers) as client:
         started = time.perf_counter()
-        run_campaign(plan, out, client=client)
-        return started - start, time.perf_counter() - started
+        result = run_campaign(plan, out, client=client)
+        wall = time.perf_counter() - started
+    return started - start, wall, statistics.mean(row["wall_time_s"] for row in result.rows)
 
 
 def bench_campaign(runs=32, duration=4.0, rounds=5):
@@ -122,26 +125,34 @@ def _rounds(plan, rounds, tmp, starts, pool, texts):
     """Each round's figures (`_round`), with the machine's scaling measured after it."""
     rows, runs = [], len(texts)
     for r in range(rounds):
-        bare, per_run = [bare_seconds_per_run(plan)], {}
+        bare, per_run, in_run = [bare_seconds_per_run(plan)], {}, {}
         for w in (1, 2):
-            start_s, wall = _campaign_on_new_cluster(plan, w, Path(tmp) / f"w{w}r{r}")
+            start_s, wall, in_run[w] = _campaign_on_new_cluster(plan, w,
+                                                                Path(tmp) / f"w{w}r{r}")
             starts[w].append(start_s)
             per_run[w] = wall / runs
             bare.append(bare_seconds_per_run(plan))
-        row = _round(bare, per_run)
+        row = _round(bare, per_run, in_run[1])
         row["machine_parallel_efficiency"] = machine_parallel_efficiency(pool, texts)
         rows.append(row)
     return rows
 
 
-def _round(bare, per_run):
+def _round(bare, per_run, in_run_one):
     """One round's figures from its three bare measurements (before one worker, between,
-    after two workers) and the two campaigns' wall time per run."""
+    after two workers), the two campaigns' wall time per run and the mean time a run
+    took inside the one worker. The one worker's overhead is split in two: outside the
+    runs (dispatch, the campaign's start and end: its wall time per run less the mean
+    in-run time) and inside them (the in-run time against the bare runs')."""
     one_ref, two_ref = (bare[0] + bare[1]) / 2, (bare[1] + bare[2]) / 2
     one, two = per_run[1] / one_ref, per_run[2] / two_ref     # in bare runs' time
+    outside = per_run[1] - in_run_one
     return {"bare_simulate_s_per_run": statistics.mean(bare),
             "bare_spread": max(bare) / min(bare) - 1.0,
             "one_worker_s_per_run": per_run[1], "two_workers_s_per_run": per_run[2],
             "overhead_s_per_run": per_run[1] - one_ref,
             "overhead_fraction_of_bare_run": one - 1.0,
+            "outside_runs_s_per_run": outside,
+            "outside_runs_fraction_of_bare_run": outside / one_ref,
+            "in_run_over_bare_run": in_run_one / one_ref,
             "parallel_efficiency": one / (2.0 * two)}

@@ -162,7 +162,7 @@ def test_a_tenth_of_the_states_lost_keeps_the_error_bounded_and_reported(tmp_pat
 def test_a_restarted_controller_picks_the_task_up_where_the_robot_is(tmp_path, measured):
     out = run_in_namespace(
         robot(tmp_path, 40) + "sleep 0.3\n" + drive(tmp_path, "first", 24, background=True)
-        + "sleep 8\nkill -KILL $FIRST\nsleep 0.5\n"
+        + _until_driving(tmp_path, "first") + "sleep 3\nkill -KILL $FIRST\nsleep 0.5\n"
         + drive(tmp_path, "second", 24, background=True)
         + _until_driving(tmp_path, "second") + "sleep 3\nkill -TERM $SECOND; wait $SECOND\n"
         + finish(tmp_path), tmp_path)
@@ -181,4 +181,8 @@ def test_a_restarted_controller_picks_the_task_up_where_the_robot_is(tmp_path, m
     assert second["task_start_s"] > 1.0                      # not back to the start
     assert start_gap < 0.1 and start_gap < to_the_start / 3  # but where the arm is
     error = np.abs(series["q_des"] - series["q_measured"]).max(axis=1)
-    assert error.max() < 0.1                                # no pull back to the start
+    measured("the second drive's largest error [rad]", error.max())
+    # A pull back to the start errs by the distance to it (0.39 to 0.50 rad here); the
+    # twin's own tracking error over the whole task is at most 0.114 rad (`baxter-nash run
+    # --config scenarios/realtime.yaml`, in process).
+    assert error.max() < to_the_start / 3

@@ -1,5 +1,5 @@
 """What the performance round changed keeps the numbers: the welded world simulated
-without geometry moves exactly as with it, the limits are checked at the log's
+without geometry or scene moves exactly as with them, the limits are checked at the log's
 resolution, small solves run on one BLAS thread, and a campaign's rows survive a torn
 line. (The timings themselves are measured by scripts/bench_simulation.py.)"""
 
@@ -25,14 +25,16 @@ class _WithGeometry(welded.Welded):
         return welded.add_welded_world(builder, scenario, geometry=True)
 
 
-def test_the_welded_world_moves_the_same_without_its_geometry(measured):
+def test_the_welded_world_moves_the_same_without_its_geometry_and_scene(measured):
     scenario = diagrams.Scenario(duration=4.0, plant=diagrams.ArmDeviation(mass_scale=1.1))
     bare = run_loop(build_closed_loop(scenario))
     drawn = run_loop(build_closed_loop(dataclasses.replace(scenario, world=_WithGeometry())))
-    assert bare.loop.world_parts.scene_graph is None
+    assert bare.loop.world_parts.scene_graph is None and bare.loop.world_parts.scene is None
     assert drawn.loop.world_parts.scene_graph is not None
+    assert drawn.loop.plant.HasBodyNamed("obstacle")
+    assert not bare.loop.plant.HasBodyNamed("obstacle")
     gap = float(np.max(np.abs(bare.q - drawn.q)))
-    measured("max |q without geometry - q with it| over 4 s (rad)", gap)
+    measured("max |q without geometry and scene - q with them| over 4 s (rad)", gap)
     assert np.array_equal(bare.t, drawn.t) and gap == 0.0
 
 

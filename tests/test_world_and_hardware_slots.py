@@ -60,7 +60,8 @@ def test_a_world_from_outside_the_package_runs_through_the_builder(measured):
     welded = diagrams.simulate(base)
     bare = diagrams.simulate(dataclasses.replace(base, world=BareArm()))
     assert bare.status.ok
-    assert bare.loop.plant.num_bodies() < welded.loop.plant.num_bodies()
+    assert bare.loop.plant.geometry_source_is_registered()          # its own plant, with
+    assert not welded.loop.plant.geometry_source_is_registered()    # the geometry welded lacks
     assert bare.metrics["bare_arm"]["bodies"] == bare.loop.plant.num_bodies()
     assert bare.metrics["config"]["world"]["_tag"] == "!BareArm"
     np.testing.assert_array_equal(bare.t, welded.t)

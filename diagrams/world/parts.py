@@ -14,8 +14,8 @@ from baxter_nash import models
 @dataclass
 class WorldParts:
     plant: MultibodyPlant
-    scene_graph: SceneGraph
+    scene_graph: typing.Optional[SceneGraph]              # None: simulated without geometry
     arm: ModelInstanceIndex
-    scene: ModelInstanceIndex
+    scene: typing.Optional[ModelInstanceIndex]            # None: the welded world simulated
     gripper: typing.Optional[ModelInstanceIndex] = None   # the contact world's
     description: models.ArmDescription = models.BAXTER    # the arm's

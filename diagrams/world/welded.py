@@ -23,22 +23,24 @@ def default_plant_config():
 
 
 def add_welded_world(builder, scenario, geometry=False):
-    """The true arm and the scene (block welded) in a plant made from plant_config.
+    """The true arm and, with its geometry, the scene (block welded) in a plant made from
+    plant_config.
 
     The block is welded and the arm's own cylinders overlap at the joints, so every
     collision would be filtered out: the geometry is there for the pictures only. The
     simulation leaves the SceneGraph out (geometry False: the continuous loop runs about
-    1.4 times faster, a discrete plant steps 40 % faster without the geometry queries);
-    the replay draws a run afterwards on a plant with geometry (loop.replay).
+    1.4 times faster, a discrete plant steps 40 % faster without the geometry queries),
+    and with it the scene, whose bodies are welded to the world and move nothing (the
+    arm's motion is the same to the bit; the ideal run 13 % faster); the replay draws a
+    run afterwards on a plant with geometry and the scene (loop.replay).
     """
     if not geometry:
         plant = builder.AddNamedSystem("baxter", MultibodyPlant(scenario.plant_config.time_step))
         ApplyMultibodyPlantConfig(scenario.plant_config, plant)
         arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM,
                       description=scenario.arm_description)
-        scene = models.add_pick_and_place_scene(plant)
         plant.Finalize()
-        return WorldParts(plant, None, arm, scene, description=scenario.arm_description)
+        return WorldParts(plant, None, arm, None, description=scenario.arm_description)
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     plant.set_name("baxter")
     arm = add_arm(plant, scenario.plant, scenario.seed, TRUE_ARM_STREAM,

@@ -60,8 +60,9 @@ def test_a_world_from_outside_the_package_runs_through_the_builder(measured):
     welded = diagrams.simulate(base)
     bare = diagrams.simulate(dataclasses.replace(base, world=BareArm()))
     assert bare.status.ok
-    assert bare.loop.plant.geometry_source_is_registered()          # its own plant, with
-    assert not welded.loop.plant.geometry_source_is_registered()    # the geometry welded lacks
+    # its own plant: with the geometry that the simulated welded world leaves out
+    assert bare.loop.plant.geometry_source_is_registered()
+    assert not welded.loop.plant.geometry_source_is_registered()
     assert bare.metrics["bare_arm"]["bodies"] == bare.loop.plant.num_bodies()
     assert bare.metrics["config"]["world"]["_tag"] == "!BareArm"
     np.testing.assert_array_equal(bare.t, welded.t)

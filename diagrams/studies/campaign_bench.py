@@ -43,23 +43,26 @@ def _simulate(scenario):
         return simulate(scenario)
 
 
+def _seconds_per_simulate(scenarios):
+    """Mean wall time of `simulate` over the scenarios, on one BLAS thread as a campaign
+    worker runs them (campaign.run.execute), so that the two are timed alike."""
+    from baxter_nash.analysis.threads import one_blas_thread
+    with one_blas_thread():
+        start = time.perf_counter()
+        for scenario in scenarios:
+            _simulate(scenario)
+        return (time.perf_counter() - start) / len(scenarios)
+
+
 def bare_seconds_per_run(plan):
     """Mean wall time of `simulate` over the campaign's scenarios, in this process."""
-    runs = plan.runs()
-    start = time.perf_counter()
-    for run in runs:
-        _simulate(run.scenario)
-    return (time.perf_counter() - start) / len(runs)
+    return _seconds_per_simulate([run.scenario for run in plan.runs()])
 
 
 def bare_batch_s_per_run(texts):
-    """Mean wall time of `simulate` over scenarios given as YAML text (a pool task)."""
+    """The same over scenarios given as YAML text (a pool task)."""
     from baxter_nash.diagrams.scenario import load_scenario_text
-    scenarios = [load_scenario_text(text, "benchmark run") for text in texts]
-    start = time.perf_counter()
-    for scenario in scenarios:
-        _simulate(scenario)
-    return (time.perf_counter() - start) / len(scenarios)
+    return _seconds_per_simulate([load_scenario_text(text, "benchmark run") for text in texts])
 
 
 def machine_parallel_efficiency(pool, texts):
@@ -105,13 +108,12 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
     in two processes that are not the campaign's."""
     from baxter_nash.diagrams.scenario import dump_scenario
     out = {"runs": runs, "duration_s": duration, "rounds": rounds}
-    starts = {1: [], 2: []}
     with tempfile.TemporaryDirectory() as tmp:
         plan = _plan(runs, duration, tmp)
         _simulate(plan.runs()[0].scenario)             # warm: imports, plan, caches
         texts = [dump_scenario(run.scenario) for run in plan.runs()]
         with _bare_pool(texts) as pool:
-            rows = _rounds(plan, rounds, tmp, starts, pool, texts)
+            rows, starts = _rounds(plan, rounds, tmp, pool, texts)
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)
@@ -121,9 +123,10 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
     return out
 
 
-def _rounds(plan, rounds, tmp, starts, pool, texts):
-    """Each round's figures (`_round`), with the machine's scaling measured after it."""
-    rows, runs = [], len(texts)
+def _rounds(plan, rounds, tmp, pool, texts):
+    """Each round's figures (`_round`), with the machine's scaling measured after it, and
+    each cluster's start time by worker count."""
+    rows, starts, runs = [], {1: [], 2: []}, len(texts)
     for r in range(rounds):
         bare, per_run, in_run = [bare_seconds_per_run(plan)], {}, {}
         for w in (1, 2):
@@ -135,7 +138,7 @@ def _rounds(plan, rounds, tmp, starts, pool, texts):
         row = _round(bare, per_run, in_run[1])
         row["machine_parallel_efficiency"] = machine_parallel_efficiency(pool, texts)
         rows.append(row)
-    return rows
+    return rows, starts
 
 
 def _round(bare, per_run, in_run_one):

@@ -119,24 +119,83 @@ def test_a_torn_row_line_is_skipped_and_the_rest_kept(tmp_path):
 
 def test_the_campaign_benchmark_splits_the_overhead_outside_and_inside_the_runs():
     """By hand: bare runs of 0.10, 0.12 and 0.11 s around the campaigns, 0.13 s a run on
-    one worker of which 0.12 s inside the run, 0.07 s a run on two."""
+    one worker of which 0.12 s inside the run, 0.07 s a run on two of which 0.119 s
+    inside each run (two at a time: 0.119 / 0.14 of the workers' time)."""
     from baxter_nash.diagrams.studies.campaign_bench import _round
-    row = _round([0.10, 0.12, 0.11], {1: 0.13, 2: 0.07}, 0.12)
+    one = {"s_per_run": 0.13, "in_run_s": 0.12, "before_first_run_s": 0.05,
+           "after_last_row_s": 0.02, "between_runs_s": 0.003}
+    two = {"s_per_run": 0.07, "in_run_s": 0.119, "before_first_run_s": 0.06,
+           "after_last_row_s": 0.01}
+    row = _round([0.10, 0.12, 0.11], one, two)
     assert row["overhead_s_per_run"] == pytest.approx(0.02)
     assert row["overhead_fraction_of_bare_run"] == pytest.approx(0.02 / 0.11)
     assert row["outside_runs_s_per_run"] == pytest.approx(0.01)
     assert row["outside_runs_fraction_of_bare_run"] == pytest.approx(0.01 / 0.11)
     assert row["in_run_over_bare_run"] == pytest.approx(0.12 / 0.11)
     assert row["parallel_efficiency"] == pytest.approx((0.13 / 0.11) / (2 * 0.07 / 0.115))
+    assert row["two_workers_in_runs_fraction"] == pytest.approx(0.85)
+    assert row["one_worker_over_its_runs"] == pytest.approx(0.13 / 0.12)
+    assert (row["one_worker_before_first_run_s"], row["one_worker_between_runs_s"],
+            row["two_workers_after_last_row_s"]) == (0.05, 0.003, 0.01)
+
+
+def test_a_campaigns_timeline_is_read_from_its_rows_arrivals():
+    """By hand: rows arriving at 0.15, 0.26 and 0.38 s of a 0.40 s campaign, their runs
+    0.10, 0.10 and 0.11 s long: the first run started at 0.05 s, the last row came
+    0.02 s before the end, the gaps between a row and the next run's start are 0.01 s."""
+    from baxter_nash.diagrams.studies.campaign_bench import timeline
+    t = timeline([(0.15, 0.10), (0.26, 0.10), (0.38, 0.11)], 0.40, one_worker=True)
+    assert t["before_first_run_s"] == pytest.approx(0.05)
+    assert t["after_last_row_s"] == pytest.approx(0.02)
+    assert t["between_runs_s"] == pytest.approx(0.01)
+    assert "between_runs_s" not in timeline([(0.15, 0.10), (0.16, 0.10)], 0.2, False)
+
+
+def test_the_drift_free_figures_are_the_products_of_their_parts():
+    """By hand: one worker takes 1.08 times its runs' time a run, a run in the worker
+    0.98 times the same run here; two workers spend 0.85 of their time in runs, each
+    run 1.05 times as long as alone: overhead 1.08 * 0.98 - 1 = 5.84 %, efficiency
+    1.08 * 0.85 / 1.05 = 0.8743 (two workers' wall 0.85 / 1.05 of one's, per run and
+    worker, against 1 / 1.08)."""
+    from baxter_nash.diagrams.studies.campaign_bench import drift_free
+    f = drift_free({"one_worker_over_its_runs": 1.08, "two_workers_in_runs_fraction": 0.85},
+                   {"median": 0.98}, {"median": 1.05})
+    assert f["overhead_fraction_of_bare_run_paired"] == pytest.approx(0.0584)
+    assert f["parallel_efficiency_paired"] == pytest.approx(0.874285714)
+
+
+def test_paired_ratios_give_their_median_and_quartiles():
+    from baxter_nash.diagrams.studies.campaign_bench import paired_figures
+    f = paired_figures([0.9, 1.0, 1.1, 1.2, 1.3])
+    assert f == {"median": pytest.approx(1.1), "quartiles": [pytest.approx(1.0),
+                                                              pytest.approx(1.2)], "pairs": 5}
 
 
 def test_a_runs_own_time_lies_inside_its_campaigns(tmp_path):
     """The in-run time the split uses is each row's own clock: a run of a campaign on a
-    worker cannot take longer than the campaign did per run."""
+    worker cannot take longer than the campaign did per run, and the campaign's
+    timeline parts lie inside its wall time."""
     from baxter_nash.diagrams.studies.campaign_bench import _campaign_on_new_cluster, _plan
     plan = _plan(2, 0.5, tmp_path)
-    start_s, wall, in_run = _campaign_on_new_cluster(plan, 1, tmp_path / "out")
-    assert start_s > 0 and 0 < in_run < wall / 2
+    c = _campaign_on_new_cluster(plan, 1, tmp_path / "out")
+    assert c["cluster_start_s"] > 0 and 0 < c["in_run_s"] < c["wall_s"] / 2
+    assert c["s_per_run"] == pytest.approx(c["wall_s"] / 2)
+    parts = c["before_first_run_s"] + c["after_last_row_s"] + c["between_runs_s"]
+    assert c["before_first_run_s"] > 0     # a gap may be below 0: rows return late
+    assert parts + 2 * c["in_run_s"] == pytest.approx(c["wall_s"])
+
+
+def test_a_worker_runs_paired_against_this_process_and_against_two_at_once(tmp_path):
+    """The paired comparisons run every run of the plan once on each side in each pass;
+    the same run costs about the same on both (a factor of two apart would mean the two
+    sides ran different work, or the two at once ran on one core)."""
+    from baxter_nash.diagrams.studies.campaign_bench import (
+        _plan, paired_in_run_over_bare_run, paired_two_at_once_over_alone)
+    plan = _plan(2, 0.5, tmp_path)
+    inside = paired_in_run_over_bare_run(plan, passes=2)
+    assert inside["pairs"] == 4 and 0.5 < inside["median"] < 2.0
+    cores = paired_two_at_once_over_alone(plan, passes=1)
+    assert cores["pairs"] == 2 and 0.5 < cores["median"] < 2.0
 
 
 def test_a_campaign_worker_is_warmed_by_a_run_that_succeeds():
@@ -159,3 +218,32 @@ def test_the_local_clusters_workers_run_with_dasks_sampling_quietened():
     with dask_client(1) as client:
         seen = client.run(lambda: {k: dask.config.get(k) for k in QUIET_WORKERS})
     assert list(seen.values()) == [QUIET_WORKERS]
+
+
+def test_a_run_ratio_is_paired_by_round_and_the_targets_take_the_paired_figures():
+    """By hand: the run took 1.0, 2.0 and 1.1 s in three rounds whose C++ loop took 0.9,
+    1.8 and 1.1 s: paired 0.9, 0.9 and 1.0, median 0.9, where the minimums give
+    0.9 / 1.0. The targets take the paired run ratio and the campaigns' drift-free
+    figures, the worst over the run lengths; the minimums' and brackets' beside them."""
+    from baxter_nash.diagrams.studies.performance import (headline_figures, paired_ratio,
+                                                          unpaired_figures)
+    walls = {"run": [1.0, 2.0, 1.1], "cpp": [0.9, 1.8, 1.1]}
+    assert paired_ratio(walls, "run", "cpp") == pytest.approx(0.9)
+    lengths = {"2 s": {"overhead_fraction_of_bare_run_paired": 0.08,
+                       "parallel_efficiency_paired": 0.93,
+                       "overhead_fraction_of_bare_run": 0.2, "parallel_efficiency": 0.8},
+               "8 s": {"overhead_fraction_of_bare_run_paired": 0.03,
+                       "parallel_efficiency_paired": 0.91,
+                       "overhead_fraction_of_bare_run": -0.05, "parallel_efficiency": 0.99}}
+    result = {"rtf_ratio_nash_over_cpp_paired": {"ideal_run": 0.97, "beside_run": 0.92},
+              "rtf_ratio_nash_over_cpp": {"ideal_run": 0.85, "beside_run": 0.99},
+              "nash_solve": {"ratio": 2.5, "under_two_busy_processes":
+                             {"as_solved": {"max_ms": 5.0}}},
+              "contact_main_job": {"real_time_factor": 4.2},
+              "campaign": {"by_run_length": lengths}}
+    h = headline_figures(result)
+    assert (h["run_over_simplest_cpp"], h["campaign_overhead_fraction_of_bare_run"],
+            h["campaign_parallel_efficiency_two_workers"]) == (0.92, 0.08, 0.91)
+    u = unpaired_figures(result)
+    assert (u["run_over_simplest_cpp"], u["campaign_overhead_fraction_of_bare_run"],
+            u["campaign_parallel_efficiency_two_workers"]) == (0.85, 0.2, 0.8)

@@ -1,9 +1,11 @@
 """What scripts/bench_campaign.py measures: a campaign's throughput with 1 and 2 local
 workers, the parallel efficiency, and the per-run overhead against bare `simulate` calls
 of the same scenarios in one process, split into the part outside the runs (dispatch,
-the campaign's start and end) and the runs' own time in the worker; beside them, the
-machine's own two-core scaling (two processes of bare runs at once against one alone),
-the bound under which the campaign's parallel efficiency is measured."""
+the campaign's start and end, each timed in the campaign's own window) and the runs' own
+time in the worker (against brackets of bare runs, and run by run in pairs, which takes
+the machine's drift out); beside them, the machine's own two-core scaling (two processes
+of bare runs at once against one alone), the bound under which the campaign's parallel
+efficiency is measured."""
 
 import concurrent.futures
 import multiprocessing
@@ -83,15 +85,110 @@ def _bare_pool(texts):
 
 
 def _campaign_on_new_cluster(plan, workers, out):
-    """(cluster start s, campaign s, mean s a run took inside its worker): a campaign on
-    a LocalCluster started for it (its start, and its workers' imports and warm run,
-    timed apart); the in-run time is each row's own `wall_time_s` (campaign.run.run_row)."""
+    """A campaign on a LocalCluster started for it (its start, and its workers' imports
+    and warm run, timed apart): {cluster_start_s, wall_s, in_run_s (mean), and the
+    campaign's own timeline (`timeline`)}. The in-run time is each row's own
+    `wall_time_s` (campaign.run.run_row); the rows' arrival times are taken as they
+    are written (`on_row`)."""
+    arrivals = []
     start = time.perf_counter()
     with dask_client(workers) as client:
         started = time.perf_counter()
-        result = run_campaign(plan, out, client=client)
+        result = run_campaign(plan, out, client=client,
+                              on_row=lambda row: arrivals.append(
+                                  (time.perf_counter() - started, row["wall_time_s"])))
         wall = time.perf_counter() - started
-    return started - start, wall, statistics.mean(row["wall_time_s"] for row in result.rows)
+    return {"cluster_start_s": started - start, "wall_s": wall,
+            "s_per_run": wall / len(result.rows),
+            "in_run_s": statistics.mean(row["wall_time_s"] for row in result.rows),
+            **timeline(arrivals, wall, one_worker=workers == 1)}
+
+
+def timeline(arrivals, wall, one_worker):
+    """Where a campaign's time outside its runs goes, from the rows' arrival times (s
+    from the campaign's start) and own run times, in the campaign's own window (so the
+    machine's drift between campaigns does not enter): before the first run started
+    (the directory, the plans, the submission, the worker's first parse, plus the first
+    row's return), after the last row arrived (the table's merge and the session), and,
+    on one worker, the median gap between one row's arrival and the start of the next
+    run (the dispatch a run)."""
+    t, in_run = zip(*arrivals)
+    out = {"before_first_run_s": t[0] - in_run[0], "after_last_row_s": wall - t[-1]}
+    if one_worker and len(t) > 1:
+        out["between_runs_s"] = statistics.median(
+            t[k + 1] - t[k] - in_run[k + 1] for k in range(len(t) - 1))
+    return out
+
+
+def _run_tasks(plan):
+    """Each run of the plan as the arguments `execute` takes in a campaign (its base's
+    YAML, its varied values, its plan's arrays)."""
+    from baxter_nash.diagrams.loop.closed_loop import plan_inputs
+    from baxter_nash.diagrams.loop.task import plan_arrays, plan_pick_and_place
+    from baxter_nash.diagrams.scenario import dump_scenario
+    runs = plan.runs()
+    bases = {c: dump_scenario(plan.base_of(c)) for c in {r.controller for r in runs}}
+    arrays = {k: plan_arrays(plan_pick_and_place(*k))
+              for k in {plan_inputs(r.scenario) for r in runs}}
+    return [(r, (bases[r.controller], r.values, arrays[plan_inputs(r.scenario)]))
+            for r in runs]
+
+
+def _on_workers(client, args, workers):
+    """One run on each of `workers` at once; the runs' own times."""
+    import dask
+    from baxter_nash.diagrams.campaign.run import execute
+    futures = []
+    for w in workers:
+        with dask.annotate(workers=[w]):
+            futures.append(client.submit(execute, *args, pure=False))
+    return [f.result()["wall_time_s"] for f in futures]
+
+
+def paired_in_run_over_bare_run(plan, passes=2):
+    """A run's time inside a campaign worker against the same run in this process, with
+    the drift of this machine's speed (up to 1.5x within a minute) taken out: run by
+    run, alternately here and on the worker of a one-worker cluster (one task at a
+    time, as `execute` runs a campaign's run), each pair back to back and its order
+    swapped every pair (`paired_figures`)."""
+    ratios = []
+    with dask_client(1) as client:
+        worker = list(client.scheduler_info()["workers"])
+        for k, (run, args) in enumerate(_run_tasks(plan) * passes):
+            remote = lambda: _on_workers(client, args, worker)[0]
+            local = lambda: _seconds_per_simulate([run.scenario])
+            if k % 2:
+                there, here = remote(), local()
+            else:
+                here, there = local(), remote()
+            ratios.append(there / here)
+    return paired_figures(ratios)
+
+
+def paired_two_at_once_over_alone(plan, passes=1):
+    """The machine's two-core scaling as a campaign's two workers meet it, with the drift
+    taken out: run by run on a two-worker cluster, the run alone on one worker, then on
+    both at once (order swapped every pair); the ratio is the mean time of the two at
+    once over the one alone (`paired_figures`; 1 where the cores do not slow each
+    other)."""
+    ratios = []
+    with dask_client(2) as client:
+        workers = sorted(client.scheduler_info()["workers"])
+        for k, (_, args) in enumerate(_run_tasks(plan) * passes):
+            alone = lambda: _on_workers(client, args, workers[:1])[0]
+            both = lambda: statistics.mean(_on_workers(client, args, workers))
+            if k % 2:
+                at_once, one = both(), alone()
+            else:
+                one, at_once = alone(), both()
+            ratios.append(at_once / one)
+    return paired_figures(ratios)
+
+
+def paired_figures(ratios):
+    """The median of paired ratios, its quartiles and the number of pairs."""
+    q1, median, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
+    return {"median": median, "quartiles": [q1, q3], "pairs": len(ratios)}
 
 
 def bench_campaign(runs=32, duration=4.0, rounds=5):
@@ -105,7 +202,9 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
     efficiency of two workers against one, each against its own bracket (the machine's
     speed at that moment); the figures are the medians over `rounds` rounds. After each
     round, the machine's own scaling (`machine_parallel_efficiency`) on the same runs,
-    in two processes that are not the campaign's."""
+    in two processes that are not the campaign's. After the rounds, the worker's run
+    time against this process's with the drift taken out, run by run
+    (`paired_in_run_over_bare_run`)."""
     from baxter_nash.diagrams.scenario import dump_scenario
     out = {"runs": runs, "duration_s": duration, "rounds": rounds}
     with tempfile.TemporaryDirectory() as tmp:
@@ -114,48 +213,72 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
         texts = [dump_scenario(run.scenario) for run in plan.runs()]
         with _bare_pool(texts) as pool:
             rows, starts = _rounds(plan, rounds, tmp, pool, texts)
+        inside = paired_in_run_over_bare_run(plan)
+        cores = paired_two_at_once_over_alone(plan)
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)
+    out.update(drift_free(out, inside, cores))
     out["workers"] = {w: {"cluster_start_s": statistics.median(starts[w]),
                           "runs_per_s": 1.0 / out[k]}
                       for w, k in ((1, "one_worker_s_per_run"), (2, "two_workers_s_per_run"))}
     return out
 
 
+def drift_free(medians, inside, cores):
+    """The campaign's overhead and parallel efficiency with the machine's drift taken
+    out: each figure a product of parts measured in one window. The overhead: the one
+    worker's time a run over its runs' own time (its campaign's window), times the
+    paired ratio of a worker's run to this process's. The efficiency: that same time a
+    run over its runs' time, times the share of the two workers' time spent in runs
+    (their campaign's window), over the paired slowdown of a run with both cores busy.
+    `medians`: the rounds' medians (`_round`)."""
+    per_run = medians["one_worker_over_its_runs"]
+    return {"paired_in_run_over_bare_run": inside, "paired_two_at_once_over_alone": cores,
+            "overhead_fraction_of_bare_run_paired": per_run * inside["median"] - 1.0,
+            "parallel_efficiency_paired":
+                per_run * medians["two_workers_in_runs_fraction"] / cores["median"]}
+
+
 def _rounds(plan, rounds, tmp, pool, texts):
     """Each round's figures (`_round`), with the machine's scaling measured after it, and
     each cluster's start time by worker count."""
-    rows, starts, runs = [], {1: [], 2: []}, len(texts)
+    rows, starts = [], {1: [], 2: []}
     for r in range(rounds):
-        bare, per_run, in_run = [bare_seconds_per_run(plan)], {}, {}
+        bare, campaigns = [bare_seconds_per_run(plan)], {}
         for w in (1, 2):
-            start_s, wall, in_run[w] = _campaign_on_new_cluster(plan, w,
-                                                                Path(tmp) / f"w{w}r{r}")
-            starts[w].append(start_s)
-            per_run[w] = wall / runs
+            campaigns[w] = _campaign_on_new_cluster(plan, w, Path(tmp) / f"w{w}r{r}")
+            starts[w].append(campaigns[w]["cluster_start_s"])
             bare.append(bare_seconds_per_run(plan))
-        row = _round(bare, per_run, in_run[1])
+        row = _round(bare, campaigns[1], campaigns[2])
         row["machine_parallel_efficiency"] = machine_parallel_efficiency(pool, texts)
         rows.append(row)
     return rows, starts
 
 
-def _round(bare, per_run, in_run_one):
+def _round(bare, one, two):
     """One round's figures from its three bare measurements (before one worker, between,
-    after two workers), the two campaigns' wall time per run and the mean time a run
-    took inside the one worker. The one worker's overhead is split in two: outside the
-    runs (dispatch, the campaign's start and end: its wall time per run less the mean
-    in-run time) and inside them (the in-run time against the bare runs')."""
+    after two workers) and the two campaigns (`_campaign_on_new_cluster`). The one
+    worker's overhead is split in two: outside the runs (dispatch, the campaign's start
+    and end: its wall time per run less the mean in-run time; then that time's parts,
+    `timeline`) and inside them (the in-run time against the bare runs'). Of the two
+    workers: the share of their time spent inside runs, in the campaign's own window."""
     one_ref, two_ref = (bare[0] + bare[1]) / 2, (bare[1] + bare[2]) / 2
-    one, two = per_run[1] / one_ref, per_run[2] / two_ref     # in bare runs' time
-    outside = per_run[1] - in_run_one
+    per_one, per_two = one["s_per_run"] / one_ref, two["s_per_run"] / two_ref
+    outside = one["s_per_run"] - one["in_run_s"]
     return {"bare_simulate_s_per_run": statistics.mean(bare),
             "bare_spread": max(bare) / min(bare) - 1.0,
-            "one_worker_s_per_run": per_run[1], "two_workers_s_per_run": per_run[2],
-            "overhead_s_per_run": per_run[1] - one_ref,
-            "overhead_fraction_of_bare_run": one - 1.0,
+            "one_worker_s_per_run": one["s_per_run"], "two_workers_s_per_run": two["s_per_run"],
+            "overhead_s_per_run": one["s_per_run"] - one_ref,
+            "overhead_fraction_of_bare_run": per_one - 1.0,
             "outside_runs_s_per_run": outside,
             "outside_runs_fraction_of_bare_run": outside / one_ref,
-            "in_run_over_bare_run": in_run_one / one_ref,
-            "parallel_efficiency": one / (2.0 * two)}
+            "one_worker_over_its_runs": one["s_per_run"] / one["in_run_s"],
+            "one_worker_before_first_run_s": one["before_first_run_s"],
+            "one_worker_after_last_row_s": one["after_last_row_s"],
+            "one_worker_between_runs_s": one["between_runs_s"],
+            "in_run_over_bare_run": one["in_run_s"] / one_ref,
+            "parallel_efficiency": per_one / (2.0 * per_two),
+            "two_workers_before_first_run_s": two["before_first_run_s"],
+            "two_workers_after_last_row_s": two["after_last_row_s"],
+            "two_workers_in_runs_fraction": two["in_run_s"] / (2.0 * two["s_per_run"])}

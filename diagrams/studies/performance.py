@@ -152,11 +152,14 @@ def time_run(loop):
 
 
 def interleaved(loops, repetitions):
-    """{name: [wall times]} with the loops run in turn, `repetitions` rounds."""
+    """{name: [wall times]} with the loops run in turn, `repetitions` rounds, every
+    other round in reverse order (so that a steady drift of the machine's speed favours
+    no loop of a pair over the rounds)."""
     walls = {name: [] for name in loops}
     evaluations = {}
-    for _ in range(repetitions):
-        for name, loop in loops.items():
+    for r in range(repetitions):
+        order = list(loops.items())
+        for name, loop in (reversed(order) if r % 2 else order):
             wall, evals = time_run(loop)
             walls[name].append(wall)
             evaluations[name] = evals
@@ -223,15 +226,16 @@ def startup_time_s(config=None):
 
 
 def loop_timings(ideal, twin, repetitions=5, beside=None):
-    """The loops timed interleaved: (their summary with evaluation counts, the loops);
-    `beside`, a second ideal scenario whose run and C++ loop are timed too."""
+    """The loops timed interleaved: (their summary with evaluation counts, the loops,
+    their wall times by round); `beside`, a second ideal scenario whose run and C++
+    loop are timed too. A run is timed next to the C++ loop it is compared with."""
     extra = {} if beside is None else {"beside_nash_run": nash_loop(beside, monitored=True),
                                        "beside_cpp_logged": cpp_loop(beside)}
     loops = {"ideal_nash_logged": nash_loop(ideal), "ideal_cpp_logged": cpp_loop(ideal),
+             "ideal_nash_run": nash_loop(ideal, monitored=True),    # beside its reference
              "ideal_nash_unlogged": nash_loop(ideal, log=False),
              "ideal_cpp_unlogged": cpp_loop(ideal, log=False),
              "twin_nash_logged": nash_loop(twin), "twin_cpp_logged": cpp_loop(twin),
-             "ideal_nash_run": nash_loop(ideal, monitored=True),
              "twin_nash_run": nash_loop(twin, monitored=True), **extra}
     walls, evaluations = interleaved(loops, repetitions)
     timings = summary(walls, ideal.duration)
@@ -239,7 +243,14 @@ def loop_timings(ideal, twin, repetitions=5, beside=None):
         timings[name]["derivative_evaluations"] = evals
         if evals:
             timings[name]["us_per_evaluation"] = 1e6 * timings[name]["min_s"] / evals
-    return timings, loops
+    return timings, loops, walls
+
+
+def paired_ratio(walls, a, b):
+    """The median over the rounds of loop b's wall time over loop a's in the same round
+    (the two run next to each other: `loop_timings` orders them so), which the machine's
+    drift between rounds does not enter as it enters a ratio of two minimums."""
+    return statistics.median(wb / wa for wa, wb in zip(walls[a], walls[b]))
 
 
 TARGETS = {   # issue 25: (figure, at least or at most, bound)
@@ -271,17 +282,20 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
     contact main job, a campaign's overhead and parallel efficiency, and the targets.
     beside: a second ideal scenario, its run against its C++ loop (the run's ratio
     beside the point of the target)."""
-    timings, loops = loop_timings(ideal, twin, repetitions, beside)
+    timings, loops, walls = loop_timings(ideal, twin, repetitions, beside)
     ratio = lambda a, b: timings[b]["min_s"] / timings[a]["min_s"]
     ratios = {"ideal_run": ratio("ideal_nash_run", "ideal_cpp_logged"),
               "ideal_logged": ratio("ideal_nash_logged", "ideal_cpp_logged"),
               "ideal_unlogged": ratio("ideal_nash_unlogged", "ideal_cpp_unlogged"),
               "twin_logged": ratio("twin_nash_logged", "twin_cpp_logged")}
+    paired = {"ideal_run": paired_ratio(walls, "ideal_nash_run", "ideal_cpp_logged")}
     if beside is not None:
         ratios["beside_run"] = ratio("beside_nash_run", "beside_cpp_logged")
+        paired["beside_run"] = paired_ratio(walls, "beside_nash_run", "beside_cpp_logged")
     result = {
         "timings": timings,
         "rtf_ratio_nash_over_cpp": ratios,
+        "rtf_ratio_nash_over_cpp_paired": paired,
         "twin_real_time_factor": twin.duration / timings["twin_nash_logged"]["min_s"],
         "twin_real_time_factor_as_run": twin.duration / timings["twin_nash_run"]["min_s"],
         "controller_step_us": {"nash": controller_step_us(loops["ideal_nash_unlogged"],
@@ -298,6 +312,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
         result["campaign"] = campaign_beside(campaign_runs)
     result["threads"] = _thread_pools()
     result["targets"] = verdicts(headline_figures(result))
+    result["targets_unpaired"] = unpaired_figures(result)
     return result
 
 
@@ -313,22 +328,40 @@ def campaign_beside(runs, lengths=CAMPAIGN_RUN_LENGTHS_S):
 
 
 def headline_figures(result):
-    """The figures the targets bound, from a benchmark's result."""
+    """The figures the targets bound, from a benchmark's result: each the worse of the
+    scenario and beside it (run lengths for a campaign), each measured with the
+    machine's drift taken out (`paired_ratio`, campaign_bench.drift_free)."""
     solve, contact, campaign = result["nash_solve"], result["contact_main_job"], \
         result["campaign"]
-    ratios = result["rtf_ratio_nash_over_cpp"]
     return {
-        "run_over_simplest_cpp": min(ratios[k] for k in ("ideal_run", "beside_run")
-                                     if k in ratios),      # the scenario and beside it
+        "run_over_simplest_cpp": min(result["rtf_ratio_nash_over_cpp_paired"].values()),
         "nash_solve_over_lqr": solve["ratio"],
         "nash_solve_max_ms_two_busy_processes":
             solve["under_two_busy_processes"]["as_solved"]["max_ms"],
         "contact_main_job_real_time_factor": contact and contact["real_time_factor"],
-        "campaign_overhead_fraction_of_bare_run": campaign and max(
-            c["overhead_fraction_of_bare_run"] for c in campaign["by_run_length"].values()),
-        "campaign_parallel_efficiency_two_workers": campaign and min(
-            c["parallel_efficiency"] for c in campaign["by_run_length"].values()),
+        **_campaign_worst(campaign, "overhead_fraction_of_bare_run_paired",
+                          "parallel_efficiency_paired"),
     }
+
+
+def _campaign_worst(campaign, overhead, efficiency):
+    """The largest overhead and smallest efficiency over a campaign's run lengths."""
+    by_length = campaign and campaign["by_run_length"].values()
+    return {"campaign_overhead_fraction_of_bare_run":
+                campaign and max(c[overhead] for c in by_length),
+            "campaign_parallel_efficiency_two_workers":
+                campaign and min(c[efficiency] for c in by_length)}
+
+
+def unpaired_figures(result):
+    """The same figures as the minimums and brackets measure them (min of the run's
+    times over min of C++'s; campaigns against bare runs just before and after), which
+    the machine's drift enters: for the record beside the targets."""
+    ratios = result["rtf_ratio_nash_over_cpp"]
+    return {"run_over_simplest_cpp": min(ratios[k] for k in ("ideal_run", "beside_run")
+                                         if k in ratios),
+            **_campaign_worst(result["campaign"], "overhead_fraction_of_bare_run",
+                              "parallel_efficiency")}
 
 
 def _thread_pools():

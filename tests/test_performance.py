@@ -151,17 +151,26 @@ def test_a_campaigns_timeline_is_read_from_its_rows_arrivals():
     assert "between_runs_s" not in timeline([(0.15, 0.10), (0.16, 0.10)], 0.2, False)
 
 
-def test_the_drift_free_figures_are_the_products_of_their_parts():
+def test_the_drift_free_overhead_is_the_product_of_its_parts():
     """By hand: one worker takes 1.08 times its runs' time a run, a run in the worker
-    0.98 times the same run here; two workers spend 0.85 of their time in runs, each
-    run 1.05 times as long as alone: overhead 1.08 * 0.98 - 1 = 5.84 %, efficiency
-    1.08 * 0.85 / 1.05 = 0.8743 (two workers' wall 0.85 / 1.05 of one's, per run and
-    worker, against 1 / 1.08)."""
+    0.98 times the same run here: overhead 1.08 * 0.98 - 1 = 5.84 %; the efficiency is
+    the paired campaigns' median."""
     from baxter_nash.diagrams.studies.campaign_bench import drift_free
-    f = drift_free({"one_worker_over_its_runs": 1.08, "two_workers_in_runs_fraction": 0.85},
-                   {"median": 0.98}, {"median": 1.05})
+    f = drift_free({"one_worker_over_its_runs": 1.08}, {"median": 0.98}, {"median": 1.05},
+                   {"median": 0.93})
     assert f["overhead_fraction_of_bare_run_paired"] == pytest.approx(0.0584)
-    assert f["parallel_efficiency_paired"] == pytest.approx(0.874285714)
+    assert f["parallel_efficiency_paired"] == 0.93
+
+
+def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
+    """Two pairs of campaigns (1 2 2 1, 2 1 1 2) on one cluster: each pair's efficiency
+    lies well above a half, which two workers no faster than one would give (the one
+    worker's campaigns not held to one worker), and not far above 1. Four runs of 1 s
+    (about 45 ms each) beside a start and end of about 70 ms give about 0.8; with the
+    one-worker campaigns on both workers it gave 0.59."""
+    from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_parallel_efficiency
+    f = paired_parallel_efficiency(_plan(4, 1.0, tmp_path), tmp_path, pairs=2)
+    assert f["pairs"] == 2 and 0.68 < f["quartiles"][0] <= f["quartiles"][1] < 1.3
 
 
 def test_paired_ratios_give_their_median_and_quartiles():

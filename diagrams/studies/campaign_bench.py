@@ -215,29 +215,52 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
             rows, starts = _rounds(plan, rounds, tmp, pool, texts)
         inside = paired_in_run_over_bare_run(plan)
         cores = paired_two_at_once_over_alone(plan)
+        efficiency = paired_parallel_efficiency(plan, tmp)
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)
-    out.update(drift_free(out, inside, cores))
+    out.update(drift_free(out, inside, cores, efficiency))
     out["workers"] = {w: {"cluster_start_s": statistics.median(starts[w]),
                           "runs_per_s": 1.0 / out[k]}
                       for w, k in ((1, "one_worker_s_per_run"), (2, "two_workers_s_per_run"))}
     return out
 
 
-def drift_free(medians, inside, cores):
+def drift_free(medians, inside, cores, efficiency):
     """The campaign's overhead and parallel efficiency with the machine's drift taken
-    out: each figure a product of parts measured in one window. The overhead: the one
-    worker's time a run over its runs' own time (its campaign's window), times the
-    paired ratio of a worker's run to this process's. The efficiency: that same time a
-    run over its runs' time, times the share of the two workers' time spent in runs
-    (their campaign's window), over the paired slowdown of a run with both cores busy.
-    `medians`: the rounds' medians (`_round`)."""
-    per_run = medians["one_worker_over_its_runs"]
+    out. The overhead: the one worker's time a run over its runs' own time (in its
+    campaign's window), times the paired ratio of a worker's run to this process's
+    (`paired_in_run_over_bare_run`). The efficiency: campaigns on one and two workers in
+    pairs (`paired_parallel_efficiency`). Beside them, the machine's two-core scaling
+    in pairs (`paired_two_at_once_over_alone`). `medians`: the rounds' medians (`_round`)."""
     return {"paired_in_run_over_bare_run": inside, "paired_two_at_once_over_alone": cores,
-            "overhead_fraction_of_bare_run_paired": per_run * inside["median"] - 1.0,
-            "parallel_efficiency_paired":
-                per_run * medians["two_workers_in_runs_fraction"] / cores["median"]}
+            "paired_parallel_efficiency": efficiency,
+            "overhead_fraction_of_bare_run_paired":
+                medians["one_worker_over_its_runs"] * inside["median"] - 1.0,
+            "parallel_efficiency_paired": efficiency["median"]}
+
+
+def paired_parallel_efficiency(plan, tmp, pairs=4):
+    """The parallel efficiency with the drift taken out: on one two-worker cluster,
+    campaigns on one of its workers and on both in turn, in the order 1 2 2 1 and then
+    2 1 1 2 (a steady drift cancels in each pair); each pair's efficiency is the mean
+    wall time of its two one-worker campaigns over twice that of its two two-worker
+    ones (`paired_figures`). Everything a campaign costs is in it (the start, the end,
+    the dispatch, the client's and scheduler's CPU beside two workers) except the
+    cluster's start."""
+    import dask
+    efficiencies = []
+    with dask_client(2) as client:
+        workers = sorted(client.scheduler_info()["workers"])
+        for p in range(pairs):
+            walls = {1: [], 2: []}
+            for k, w in enumerate((1, 2, 2, 1) if p % 2 == 0 else (2, 1, 1, 2)):
+                with dask.annotate(workers=workers[:w]):
+                    start = time.perf_counter()
+                    run_campaign(plan, Path(tmp) / f"pair{p}_{k}", client=client)
+                    walls[w].append(time.perf_counter() - start)
+            efficiencies.append(statistics.mean(walls[1]) / (2 * statistics.mean(walls[2])))
+    return paired_figures(efficiencies)
 
 
 def _rounds(plan, rounds, tmp, pool, texts):

@@ -1,9 +1,10 @@
 """Running a campaign on Dask: a LocalCluster with one worker per core by default, or
 an existing cluster's scheduler; the same code path for both.
 
-The client expands the campaign, plans the task once for each distinct plan input
-(`plan_inputs`) and sends the plans to every worker as plain arrays; each run goes to a
-worker as its scenario's YAML text, and the worker builds its own diagram from it (no
+The client expands the campaign and plans the task once for each distinct plan input
+(`plan_inputs`); each run goes to a worker as its base scenario's YAML text, its varied
+values and its plan's arrays (about 2 kB: broadcasting them to the workers first cost
+12 ms of the campaign's start), and the worker builds its own diagram from them (no
 pydrake object crosses a process boundary). A finished run is written at once
 (`ResultStore`); a worker that dies has its runs rescheduled by Dask elsewhere; a run that
 raises is recorded with status `error`.
@@ -215,10 +216,9 @@ def _killed_row(exc):
 def _submit(client, plan, runs, plans):
     from baxter_nash.diagrams.loop.closed_loop import plan_inputs
     from baxter_nash.diagrams.scenario import dump_scenario
-    shared = {key: client.scatter([arrays], broadcast=True)[0] for key, arrays in plans.items()}
     bases = {c: dump_scenario(plan.base_of(c)) for c in {r.controller for r in runs}}
     return {client.submit(execute, bases[r.controller], r.values,
-                          shared[plan_inputs(r.scenario)],
+                          plans[plan_inputs(r.scenario)],
                           key=f"baxter-nash-run-{r.index}-{os.getpid()}-{time.time_ns()}",
                           pure=False): r for r in runs}
 

@@ -151,15 +151,26 @@ def test_a_campaigns_timeline_is_read_from_its_rows_arrivals():
     assert "between_runs_s" not in timeline([(0.15, 0.10), (0.16, 0.10)], 0.2, False)
 
 
-def test_the_drift_free_overhead_is_the_product_of_its_parts():
+def test_the_drift_free_figures_are_the_paired_medians_and_the_parts_product():
     """By hand: one worker takes 1.08 times its runs' time a run, a run in the worker
-    0.98 times the same run here: overhead 1.08 * 0.98 - 1 = 5.84 %; the efficiency is
-    the paired campaigns' median."""
+    0.98 times the same run here: from its parts the overhead is 1.08 * 0.98 - 1 =
+    5.84 %; the targets' figures are the paired campaigns' medians."""
     from baxter_nash.diagrams.studies.campaign_bench import drift_free
     f = drift_free({"one_worker_over_its_runs": 1.08}, {"median": 0.98}, {"median": 1.05},
-                   {"median": 0.93})
-    assert f["overhead_fraction_of_bare_run_paired"] == pytest.approx(0.0584)
+                   {"median": 0.07}, {"median": 0.93})
+    assert f["overhead_fraction_from_parts"] == pytest.approx(0.0584)
+    assert f["overhead_fraction_of_bare_run_paired"] == 0.07
     assert f["parallel_efficiency_paired"] == 0.93
+
+
+def test_paired_bare_runs_and_campaigns_give_an_overhead(tmp_path):
+    """Two pairs (bare, campaign, campaign, bare and the reverse) of two runs of 1 s
+    (about 45 ms each): a campaign's start and end of about 60 ms make its run cost
+    about 30 ms more (about 0.6); at or below 0, or above 3, the two sides ran different
+    work."""
+    from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_overhead
+    f = paired_overhead(_plan(2, 1.0, tmp_path), tmp_path, pairs=2)
+    assert f["pairs"] == 2 and 0.0 < f["quartiles"][0] <= f["quartiles"][1] < 3.0
 
 
 def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):

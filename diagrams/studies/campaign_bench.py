@@ -215,29 +215,57 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
             rows, starts = _rounds(plan, rounds, tmp, pool, texts)
         inside = paired_in_run_over_bare_run(plan)
         cores = paired_two_at_once_over_alone(plan)
+        overhead = paired_overhead(plan, tmp)
         efficiency = paired_parallel_efficiency(plan, tmp)
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)
-    out.update(drift_free(out, inside, cores, efficiency))
+    out.update(drift_free(out, inside, cores, overhead, efficiency))
     out["workers"] = {w: {"cluster_start_s": statistics.median(starts[w]),
                           "runs_per_s": 1.0 / out[k]}
                       for w, k in ((1, "one_worker_s_per_run"), (2, "two_workers_s_per_run"))}
     return out
 
 
-def drift_free(medians, inside, cores, efficiency):
+def drift_free(medians, inside, cores, overhead, efficiency):
     """The campaign's overhead and parallel efficiency with the machine's drift taken
-    out. The overhead: the one worker's time a run over its runs' own time (in its
-    campaign's window), times the paired ratio of a worker's run to this process's
-    (`paired_in_run_over_bare_run`). The efficiency: campaigns on one and two workers in
-    pairs (`paired_parallel_efficiency`). Beside them, the machine's two-core scaling
-    in pairs (`paired_two_at_once_over_alone`). `medians`: the rounds' medians (`_round`)."""
+    out: each from pairs of campaigns and bare runs on one cluster (`paired_overhead`,
+    `paired_parallel_efficiency`). Beside them, the overhead from its parts: the one
+    worker's time a run over its runs' own time (in its campaign's window) times the
+    paired ratio of a worker's run, one task at a time, to this process's
+    (`paired_in_run_over_bare_run`), which leaves out what the client's and scheduler's
+    CPU beside the run costs it; and the machine's two-core scaling in pairs
+    (`paired_two_at_once_over_alone`). `medians`: the rounds' medians (`_round`)."""
     return {"paired_in_run_over_bare_run": inside, "paired_two_at_once_over_alone": cores,
-            "paired_parallel_efficiency": efficiency,
-            "overhead_fraction_of_bare_run_paired":
+            "paired_overhead": overhead, "paired_parallel_efficiency": efficiency,
+            "overhead_fraction_from_parts":
                 medians["one_worker_over_its_runs"] * inside["median"] - 1.0,
+            "overhead_fraction_of_bare_run_paired": overhead["median"],
             "parallel_efficiency_paired": efficiency["median"]}
+
+
+def paired_overhead(plan, tmp, pairs=4):
+    """The per-run overhead with the drift taken out: on one one-worker cluster, the
+    plan's runs as bare `simulate` calls here and as a campaign in turn, in the order
+    bare, campaign, campaign, bare and then the reverse (a steady drift cancels in each
+    pair); each pair's overhead is its campaigns' mean wall time a run over its bare
+    runs' mean, less 1 (`paired_figures`). Everything a campaign costs is in it but the
+    cluster's start; the idle cluster sits beside the bare runs."""
+    overheads, runs = [], len(plan.runs())
+    with dask_client(1) as client:
+        for p in range(pairs):
+            times = {"bare": [], "campaign": []}
+            order = ("bare", "campaign", "campaign", "bare")
+            for k, kind in enumerate(order if p % 2 == 0 else order[::-1]):
+                if kind == "bare":
+                    times[kind].append(bare_seconds_per_run(plan))
+                else:
+                    start = time.perf_counter()
+                    run_campaign(plan, Path(tmp) / f"overhead{p}_{k}", client=client)
+                    times[kind].append((time.perf_counter() - start) / runs)
+            overheads.append(statistics.mean(times["campaign"]) / statistics.mean(times["bare"])
+                             - 1.0)
+    return paired_figures(overheads)
 
 
 def paired_parallel_efficiency(plan, tmp, pairs=4):

@@ -167,10 +167,11 @@ def test_paired_bare_runs_and_campaigns_give_an_overhead(tmp_path):
     """Two pairs (bare, campaign, campaign, bare and the reverse) of two runs of 1 s
     (about 45 ms each): a campaign's start and end of about 60 ms make its run cost
     about 30 ms more (about 0.6); at or below 0, or above 3, the two sides ran different
-    work."""
+    work. The runs inside the campaigns take less than the campaigns do a run."""
     from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_overhead
     f = paired_overhead(_plan(2, 1.0, tmp_path), tmp_path, pairs=2)
     assert f["pairs"] == 2 and 0.0 < f["quartiles"][0] <= f["quartiles"][1] < 3.0
+    assert 0.5 < f["in_run_over_bare_run"]["median"] < 1.0 + f["median"]
 
 
 def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):

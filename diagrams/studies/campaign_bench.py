@@ -250,22 +250,27 @@ def paired_overhead(plan, tmp, pairs=4):
     bare, campaign, campaign, bare and then the reverse (a steady drift cancels in each
     pair); each pair's overhead is its campaigns' mean wall time a run over its bare
     runs' mean, less 1 (`paired_figures`). Everything a campaign costs is in it but the
-    cluster's start; the idle cluster sits beside the bare runs."""
-    overheads, runs = [], len(plan.runs())
+    cluster's start; the idle cluster sits beside the bare runs. Beside it,
+    `in_run_over_bare_run`: the campaigns' runs' own time (their rows' `wall_time_s`)
+    over the bare runs', pair by pair, so the overhead splits into the runs' and the
+    rest."""
+    overheads, in_runs, runs = [], [], len(plan.runs())
     with dask_client(1) as client:
         for p in range(pairs):
-            times = {"bare": [], "campaign": []}
+            times = {"bare": [], "campaign": [], "in_run": []}
             order = ("bare", "campaign", "campaign", "bare")
             for k, kind in enumerate(order if p % 2 == 0 else order[::-1]):
                 if kind == "bare":
                     times[kind].append(bare_seconds_per_run(plan))
-                else:
-                    start = time.perf_counter()
-                    run_campaign(plan, Path(tmp) / f"overhead{p}_{k}", client=client)
-                    times[kind].append((time.perf_counter() - start) / runs)
-            overheads.append(statistics.mean(times["campaign"]) / statistics.mean(times["bare"])
-                             - 1.0)
-    return paired_figures(overheads)
+                    continue
+                start = time.perf_counter()
+                result = run_campaign(plan, Path(tmp) / f"overhead{p}_{k}", client=client)
+                times[kind].append((time.perf_counter() - start) / runs)
+                times["in_run"].append(statistics.mean(r["wall_time_s"] for r in result.rows))
+            bare = statistics.mean(times["bare"])
+            overheads.append(statistics.mean(times["campaign"]) / bare - 1.0)
+            in_runs.append(statistics.mean(times["in_run"]) / bare)
+    return {**paired_figures(overheads), "in_run_over_bare_run": paired_figures(in_runs)}
 
 
 def paired_parallel_efficiency(plan, tmp, pairs=4):

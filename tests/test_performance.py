@@ -174,12 +174,14 @@ def test_paired_bare_runs_and_campaigns_give_an_overhead(tmp_path):
     assert 0.5 < f["in_run_over_bare_run"]["median"] < 1.0 + f["median"]
 
 
+@pytest.mark.wallclock     # two workers need both cores: another test beside them drops it
 def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
     """Two pairs of campaigns (1 2 2 1, 2 1 1 2) on one cluster: each pair's efficiency
     lies well above a half, which two workers no faster than one would give (the one
     worker's campaigns not held to one worker), and not far above 1. Four runs of 1 s
     (about 45 ms each) beside a start and end of about 70 ms give about 0.8; with the
-    one-worker campaigns on both workers it gave 0.59."""
+    one-worker campaigns on both workers it gave 0.59 (and 0.66, with the annotation,
+    beside another test process: so it runs alone)."""
     from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_parallel_efficiency
     f = paired_parallel_efficiency(_plan(4, 1.0, tmp_path), tmp_path, pairs=2)
     assert f["pairs"] == 2 and 0.68 < f["quartiles"][0] <= f["quartiles"][1] < 1.3

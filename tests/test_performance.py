@@ -270,3 +270,11 @@ def test_a_run_ratio_is_paired_by_round_and_the_targets_take_the_paired_figures(
     u = unpaired_figures(result)
     assert (u["run_over_simplest_cpp"], u["campaign_overhead_fraction_of_bare_run"],
             u["campaign_parallel_efficiency_two_workers"]) == (0.85, 0.2, 0.8)
+
+
+def test_pairs_are_timed_in_turn():
+    from baxter_nash.diagrams.studies.campaign_bench import _in_turn
+    calls = []
+    first, second = (lambda: calls.append("a") or 1), (lambda: calls.append("b") or 2)
+    assert _in_turn(0, first, second) == (1, 2) and _in_turn(1, first, second) == (1, 2)
+    assert calls == ["a", "b", "b", "a"]

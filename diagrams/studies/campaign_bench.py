@@ -155,12 +155,8 @@ def paired_in_run_over_bare_run(plan, passes=2):
     with dask_client(1) as client:
         worker = list(client.scheduler_info()["workers"])
         for k, (run, args) in enumerate(_run_tasks(plan) * passes):
-            remote = lambda: _on_workers(client, args, worker)[0]
-            local = lambda: _seconds_per_simulate([run.scenario])
-            if k % 2:
-                there, here = remote(), local()
-            else:
-                here, there = local(), remote()
+            here, there = _in_turn(k, lambda: _seconds_per_simulate([run.scenario]),
+                                   lambda: _on_workers(client, args, worker)[0])
             ratios.append(there / here)
     return paired_figures(ratios)
 
@@ -175,14 +171,19 @@ def paired_two_at_once_over_alone(plan, passes=1):
     with dask_client(2) as client:
         workers = sorted(client.scheduler_info()["workers"])
         for k, (_, args) in enumerate(_run_tasks(plan) * passes):
-            alone = lambda: _on_workers(client, args, workers[:1])[0]
-            both = lambda: statistics.mean(_on_workers(client, args, workers))
-            if k % 2:
-                at_once, one = both(), alone()
-            else:
-                one, at_once = alone(), both()
+            one, at_once = _in_turn(k, lambda: _on_workers(client, args, workers[:1])[0],
+                                    lambda: statistics.mean(_on_workers(client, args, workers)))
             ratios.append(at_once / one)
     return paired_figures(ratios)
+
+
+def _in_turn(k, first, second):
+    """(first(), second()), called in that order for an even pair index k and in the
+    other order for an odd one, so that a steady drift favours neither."""
+    if k % 2:
+        b = second()
+        return first(), b
+    return first(), second()
 
 
 def paired_figures(ratios):

@@ -1,8 +1,9 @@
 #!/usr/bin/env python
 """Campaign throughput with 1 and 2 local Dask workers, the parallel efficiency and the
 per-run overhead against bare simulate calls (split into the part outside the runs and
-the runs' own time against bare), and beside them the machine's own scaling of two bare
-processes (diagrams.studies.campaign_bench), as JSON.
+the runs' own time against bare), each also from pairs that take the machine's drift
+out, and beside them the machine's own scaling of two bare processes
+(diagrams.studies.campaign_bench), as JSON.
 
     .venv/bin/python scripts/bench_campaign.py [--runs 32] [--duration 4] [--out FILE]
 """

@@ -171,7 +171,7 @@ def test_paired_bare_runs_and_campaigns_give_an_overhead(tmp_path):
     from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_overhead
     f = paired_overhead(_plan(2, 1.0, tmp_path), tmp_path, pairs=2)
     assert f["pairs"] == 2 and 0.0 < f["quartiles"][0] <= f["quartiles"][1] < 3.0
-    assert 0.5 < f["in_run_over_bare_run"]["median"] < 1.0 + f["median"]
+    assert 0.5 < f["in_campaign_run_over_bare_run"]["median"] < 1.0 + f["median"]
 
 
 @pytest.mark.wallclock     # two workers need both cores: another test beside them drops it

@@ -213,14 +213,21 @@ def _killed_row(exc):
             "wall_time_s": None}
 
 
-def _submit(client, plan, runs, plans):
+def task_arguments(plan, runs):
+    """[(run, the arguments `execute` takes for it: its base scenario's YAML, its varied
+    values, its plan's arrays)], each base dumped and each plan made once."""
     from baxter_nash.diagrams.loop.closed_loop import plan_inputs
     from baxter_nash.diagrams.scenario import dump_scenario
+    plans = _plans(runs)
     bases = {c: dump_scenario(plan.base_of(c)) for c in {r.controller for r in runs}}
-    return {client.submit(execute, bases[r.controller], r.values,
-                          plans[plan_inputs(r.scenario)],
+    return [(r, (bases[r.controller], r.values, plans[plan_inputs(r.scenario)]))
+            for r in runs]
+
+
+def _submit(client, tasks):
+    return {client.submit(execute, *args,
                           key=f"baxter-nash-run-{r.index}-{os.getpid()}-{time.time_ns()}",
-                          pure=False): r for r in runs}
+                          pure=False): r for r, args in tasks}
 
 
 def _gather(client, futures, store, progress, on_row, total, resumed):
@@ -262,7 +269,7 @@ def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers
         store = ResultStore(directory.target)
         done = store.done()
         todo = [r for r in runs if r.index not in done]
-        plans = _plans(todo)
+        tasks = task_arguments(plan, todo)
         def written(row):
             directory.keep()
             if on_row is not None:
@@ -270,7 +277,7 @@ def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers
         with (contextlib.nullcontext(client) if client is not None
               else dask_client(workers, scheduler)) as c:
             n_workers = len(c.scheduler_info()["workers"])
-            futures = _submit(c, plan, todo, plans)
+            futures = _submit(c, tasks)
             try:
                 _gather(c, futures, store, progress, written, plan.size, len(done))
             finally:

@@ -16,7 +16,7 @@ import warnings
 from pathlib import Path
 
 from baxter_nash.diagrams.campaign.plan import load_campaign
-from baxter_nash.diagrams.campaign.run import dask_client, run_campaign
+from baxter_nash.diagrams.campaign.run import dask_client, run_campaign, task_arguments
 
 CAMPAIGN = """\
 base:
@@ -120,28 +120,10 @@ def timeline(arrivals, wall, one_worker):
     return out
 
 
-def _run_tasks(plan):
-    """Each run of the plan as the arguments `execute` takes in a campaign (its base's
-    YAML, its varied values, its plan's arrays)."""
-    from baxter_nash.diagrams.loop.closed_loop import plan_inputs
-    from baxter_nash.diagrams.loop.task import plan_arrays, plan_pick_and_place
-    from baxter_nash.diagrams.scenario import dump_scenario
-    runs = plan.runs()
-    bases = {c: dump_scenario(plan.base_of(c)) for c in {r.controller for r in runs}}
-    arrays = {k: plan_arrays(plan_pick_and_place(*k))
-              for k in {plan_inputs(r.scenario) for r in runs}}
-    return [(r, (bases[r.controller], r.values, arrays[plan_inputs(r.scenario)]))
-            for r in runs]
-
-
 def _on_workers(client, args, workers):
     """One run on each of `workers` at once; the runs' own times."""
-    import dask
     from baxter_nash.diagrams.campaign.run import execute
-    futures = []
-    for w in workers:
-        with dask.annotate(workers=[w]):
-            futures.append(client.submit(execute, *args, pure=False))
+    futures = [client.submit(execute, *args, workers=[w], pure=False) for w in workers]
     return [f.result()["wall_time_s"] for f in futures]
 
 
@@ -154,7 +136,7 @@ def paired_in_run_over_bare_run(plan, passes=2):
     ratios = []
     with dask_client(1) as client:
         worker = list(client.scheduler_info()["workers"])
-        for k, (run, args) in enumerate(_run_tasks(plan) * passes):
+        for k, (run, args) in enumerate(task_arguments(plan, plan.runs()) * passes):
             here, there = _in_turn(k, lambda: _seconds_per_simulate([run.scenario]),
                                    lambda: _on_workers(client, args, worker)[0])
             ratios.append(there / here)
@@ -170,7 +152,7 @@ def paired_two_at_once_over_alone(plan, passes=1):
     ratios = []
     with dask_client(2) as client:
         workers = sorted(client.scheduler_info()["workers"])
-        for k, (_, args) in enumerate(_run_tasks(plan) * passes):
+        for k, (_, args) in enumerate(task_arguments(plan, plan.runs()) * passes):
             one, at_once = _in_turn(k, lambda: _on_workers(client, args, workers[:1])[0],
                                     lambda: statistics.mean(_on_workers(client, args, workers)))
             ratios.append(at_once / one)
@@ -184,6 +166,12 @@ def _in_turn(k, first, second):
         b = second()
         return first(), b
     return first(), second()
+
+
+def _abba(p, a, b):
+    """Pair p's order, a b b a, or b a a b for an odd p: a steady drift cancels in each
+    pair, and a drift's curvature over the pairs."""
+    return (a, b, b, a) if p % 2 == 0 else (b, a, a, b)
 
 
 def paired_figures(ratios):
@@ -203,9 +191,8 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
     efficiency of two workers against one, each against its own bracket (the machine's
     speed at that moment); the figures are the medians over `rounds` rounds. After each
     round, the machine's own scaling (`machine_parallel_efficiency`) on the same runs,
-    in two processes that are not the campaign's. After the rounds, the worker's run
-    time against this process's with the drift taken out, run by run
-    (`paired_in_run_over_bare_run`)."""
+    in two processes that are not the campaign's. After the rounds, the same figures
+    with the drift taken out, from pairs (`drift_free`)."""
     from baxter_nash.diagrams.scenario import dump_scenario
     out = {"runs": runs, "duration_s": duration, "rounds": rounds}
     with tempfile.TemporaryDirectory() as tmp:
@@ -252,15 +239,14 @@ def paired_overhead(plan, tmp, pairs=4):
     pair); each pair's overhead is its campaigns' mean wall time a run over its bare
     runs' mean, less 1 (`paired_figures`). Everything a campaign costs is in it but the
     cluster's start; the idle cluster sits beside the bare runs. Beside it,
-    `in_run_over_bare_run`: the campaigns' runs' own time (their rows' `wall_time_s`)
+    `in_campaign_run_over_bare_run`: the campaigns' runs' own time (their rows' `wall_time_s`)
     over the bare runs', pair by pair, so the overhead splits into the runs' and the
     rest."""
     overheads, in_runs, runs = [], [], len(plan.runs())
     with dask_client(1) as client:
         for p in range(pairs):
             times = {"bare": [], "campaign": [], "in_run": []}
-            order = ("bare", "campaign", "campaign", "bare")
-            for k, kind in enumerate(order if p % 2 == 0 else order[::-1]):
+            for k, kind in enumerate(_abba(p, "bare", "campaign")):
                 if kind == "bare":
                     times[kind].append(bare_seconds_per_run(plan))
                     continue
@@ -271,7 +257,7 @@ def paired_overhead(plan, tmp, pairs=4):
             bare = statistics.mean(times["bare"])
             overheads.append(statistics.mean(times["campaign"]) / bare - 1.0)
             in_runs.append(statistics.mean(times["in_run"]) / bare)
-    return {**paired_figures(overheads), "in_run_over_bare_run": paired_figures(in_runs)}
+    return {**paired_figures(overheads), "in_campaign_run_over_bare_run": paired_figures(in_runs)}
 
 
 def paired_parallel_efficiency(plan, tmp, pairs=4):
@@ -288,7 +274,7 @@ def paired_parallel_efficiency(plan, tmp, pairs=4):
         workers = sorted(client.scheduler_info()["workers"])
         for p in range(pairs):
             walls = {1: [], 2: []}
-            for k, w in enumerate((1, 2, 2, 1) if p % 2 == 0 else (2, 1, 1, 2)):
+            for k, w in enumerate(_abba(p, 1, 2)):
                 with dask.annotate(workers=workers[:w]):
                     start = time.perf_counter()
                     run_campaign(plan, Path(tmp) / f"pair{p}_{k}", client=client)

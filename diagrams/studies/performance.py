@@ -345,12 +345,14 @@ def headline_figures(result):
 
 
 def _campaign_worst(campaign, overhead, efficiency):
-    """The largest overhead and smallest efficiency over a campaign's run lengths."""
-    by_length = campaign and campaign["by_run_length"].values()
-    return {"campaign_overhead_fraction_of_bare_run":
-                campaign and max(c[overhead] for c in by_length),
-            "campaign_parallel_efficiency_two_workers":
-                campaign and min(c[efficiency] for c in by_length)}
+    """The largest overhead and smallest efficiency over a campaign's run lengths (None
+    without a campaign)."""
+    if not campaign:
+        return {"campaign_overhead_fraction_of_bare_run": None,
+                "campaign_parallel_efficiency_two_workers": None}
+    by_length = campaign["by_run_length"].values()
+    return {"campaign_overhead_fraction_of_bare_run": max(c[overhead] for c in by_length),
+            "campaign_parallel_efficiency_two_workers": min(c[efficiency] for c in by_length)}
 
 
 def unpaired_figures(result):

@@ -188,7 +188,7 @@ def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
 
 
 def test_paired_ratios_give_their_median_and_quartiles():
-    from baxter_nash.diagrams.studies.campaign_bench import paired_figures
+    from baxter_nash.diagrams.studies.pairs import paired_figures
     f = paired_figures([0.9, 1.0, 1.1, 1.2, 1.3])
     assert f == {"median": pytest.approx(1.1), "quartiles": [pytest.approx(1.0),
                                                               pytest.approx(1.2)], "pairs": 5}
@@ -273,8 +273,66 @@ def test_a_run_ratio_is_paired_by_round_and_the_targets_take_the_paired_figures(
 
 
 def test_pairs_are_timed_in_turn():
-    from baxter_nash.diagrams.studies.campaign_bench import _in_turn
+    from baxter_nash.diagrams.studies.pairs import in_turn
     calls = []
     first, second = (lambda: calls.append("a") or 1), (lambda: calls.append("b") or 2)
-    assert _in_turn(0, first, second) == (1, 2) and _in_turn(1, first, second) == (1, 2)
+    assert in_turn(0, first, second) == (1, 2) and in_turn(1, first, second) == (1, 2)
     assert calls == ["a", "b", "b", "a"]
+
+
+def test_paired_overheads_and_efficiencies_take_their_sides_in_abba_order():
+    """By hand: a bare side of 1.0 s a task and a campaign of 1.1 s a task whose tasks
+    take 1.05 s each give an overhead of 0.1 and an in-run ratio of 1.05 in every pair;
+    campaigns of 2.0 s on one worker and 1.25 s on two an efficiency of 0.8. The sides
+    are called bare, campaign, campaign, bare, then the reverse."""
+    from baxter_nash.diagrams.studies.pairs import paired_efficiency_of, paired_overhead_of
+    calls = []
+    bare = lambda: calls.append("b") or 1.0
+    campaign = lambda name: calls.append("c") or (1.1, 1.05)
+    f = paired_overhead_of(bare, campaign, pairs=2)
+    assert calls == list("bccbcbbc")
+    assert f["median"] == pytest.approx(0.1) and f["pairs"] == 2
+    assert f["in_campaign_run_over_bare_run"]["median"] == pytest.approx(1.05)
+    order = []
+    g = paired_efficiency_of(lambda w, name: order.append(w) or {1: 2.0, 2: 1.25}[w], pairs=2)
+    assert order == [1, 2, 2, 1, 2, 1, 1, 2] and g["median"] == pytest.approx(0.8)
+
+
+def test_dask_floors_task_takes_the_time_it_was_calibrated_for():
+    """The floor's task, calibrated for 30 ms, takes 30 ms by the wall clock (within a
+    factor of two: another test may share the cores), and returns a row of the width
+    asked, with its own time as a run's row has it."""
+    from baxter_nash.diagrams.studies.dask_floor import iterations_for, python_work
+    row = python_work(iterations_for(0.03), 120)
+    assert len(row) == 120 and 0.015 < row["wall_time_s"] < 0.06
+
+
+def test_the_dask_floor_lies_beside_the_campaigns_figures():
+    """By hand: a paired overhead of 0.15 over a floor of 0.07 lies 0.08 beyond it, an
+    efficiency of 0.85 under a floor of 0.9 lies 0.05 below it; the benchmark's summary
+    sets them side by side for each run length that measured the floor."""
+    from baxter_nash.diagrams.studies.campaign_bench import drift_free
+    from baxter_nash.diagrams.studies.performance import beside_dask_floor
+    floor = {"overhead": {"median": 0.07}, "efficiency": {"median": 0.9}}
+    f = drift_free({"one_worker_over_its_runs": 1.1}, {"median": 1.0}, {"median": 1.0},
+                   {"median": 0.15}, {"median": 0.85}, floor)
+    assert f["overhead_beyond_dask_floor"] == pytest.approx(0.08)
+    assert f["efficiency_below_dask_floor"] == pytest.approx(0.05)
+    campaign = {"by_run_length": {"2 s": f, "4 s": {"overhead_fraction_of_bare_run_paired": 0.1}}}
+    assert beside_dask_floor(campaign) == {"2 s": {
+        "overhead": 0.15, "overhead_dask_floor": 0.07,
+        "efficiency": 0.85, "efficiency_dask_floor": 0.9}}
+    assert beside_dask_floor(None) == {}
+
+
+@pytest.mark.wallclock     # two workers need both cores
+def test_dask_floor_gives_an_overhead_and_an_efficiency():
+    """Four tasks of 20 ms (80 ms a campaign) beside Dask's start and end of 10 to 30 ms
+    give an overhead of about 0.2 to 0.4: at or below 0 the two sides ran different work,
+    above 3 the tasks did not run at once with their submission; two workers give an
+    efficiency well above a half (two workers no faster than one) and not far above 1."""
+    from baxter_nash.diagrams.studies.dask_floor import dask_floor
+    f = dask_floor(0.02, 50, tasks=4, pairs=2)
+    assert f["row_width"] == 50 and f["iterations"] > 0
+    assert 0.0 < f["overhead"]["quartiles"][0] <= f["overhead"]["quartiles"][1] < 3.0
+    assert 0.6 < f["efficiency"]["quartiles"][0] <= f["efficiency"]["quartiles"][1] < 1.3

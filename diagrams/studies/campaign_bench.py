@@ -5,7 +5,8 @@ the campaign's start and end, each timed in the campaign's own window) and the r
 time in the worker (against brackets of bare runs, and run by run in pairs, which takes
 the machine's drift out); beside them, the machine's own two-core scaling (two processes
 of bare runs at once against one alone), the bound under which the campaign's parallel
-efficiency is measured."""
+efficiency is measured; and Dask's own floor for a task of a bare run's length
+(dask_floor), which shows what part of the overhead is the project's."""
 
 import concurrent.futures
 import multiprocessing
@@ -17,6 +18,9 @@ from pathlib import Path
 
 from baxter_nash.diagrams.campaign.plan import load_campaign
 from baxter_nash.diagrams.campaign.run import dask_client, run_campaign, task_arguments
+from baxter_nash.diagrams.studies.dask_floor import dask_floor
+from baxter_nash.diagrams.studies.pairs import (in_turn, paired_efficiency_of, paired_figures,
+                                              paired_overhead_of)
 
 CAMPAIGN = """\
 base:
@@ -137,7 +141,7 @@ def paired_in_run_over_bare_run(plan, passes=2):
     with dask_client(1) as client:
         worker = list(client.scheduler_info()["workers"])
         for k, (run, args) in enumerate(task_arguments(plan, plan.runs()) * passes):
-            here, there = _in_turn(k, lambda: _seconds_per_simulate([run.scenario]),
+            here, there = in_turn(k, lambda: _seconds_per_simulate([run.scenario]),
                                    lambda: _on_workers(client, args, worker)[0])
             ratios.append(there / here)
     return paired_figures(ratios)
@@ -153,34 +157,13 @@ def paired_two_at_once_over_alone(plan, passes=1):
     with dask_client(2) as client:
         workers = sorted(client.scheduler_info()["workers"])
         for k, (_, args) in enumerate(task_arguments(plan, plan.runs()) * passes):
-            one, at_once = _in_turn(k, lambda: _on_workers(client, args, workers[:1])[0],
+            one, at_once = in_turn(k, lambda: _on_workers(client, args, workers[:1])[0],
                                     lambda: statistics.mean(_on_workers(client, args, workers)))
             ratios.append(at_once / one)
     return paired_figures(ratios)
 
 
-def _in_turn(k, first, second):
-    """(first(), second()), called in that order for an even pair index k and in the
-    other order for an odd one, so that a steady drift favours neither."""
-    if k % 2:
-        b = second()
-        return first(), b
-    return first(), second()
-
-
-def _abba(p, a, b):
-    """Pair p's order, a b b a, or b a a b for an odd p: a steady drift cancels in each
-    pair, and a drift's curvature over the pairs."""
-    return (a, b, b, a) if p % 2 == 0 else (b, a, a, b)
-
-
-def paired_figures(ratios):
-    """The median of paired ratios, its quartiles and the number of pairs."""
-    q1, median, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
-    return {"median": median, "quartiles": [q1, q3], "pairs": len(ratios)}
-
-
-def bench_campaign(runs=32, duration=4.0, rounds=5):
+def bench_campaign(runs=32, duration=4.0, rounds=5, floor_pairs=4):
     """A campaign of `runs` runs on one and on two local workers against the same runs
     as bare `simulate` calls in this process. This machine's speed drifts by up to 2x
     within minutes, so each campaign is bracketed by bare runs, just before and just
@@ -192,7 +175,8 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
     speed at that moment); the figures are the medians over `rounds` rounds. After each
     round, the machine's own scaling (`machine_parallel_efficiency`) on the same runs,
     in two processes that are not the campaign's. After the rounds, the same figures
-    with the drift taken out, from pairs (`drift_free`)."""
+    with the drift taken out, from pairs (`drift_free`), and Dask's own floor for a task
+    of the bare run's length (`dask_floor`, `floor_pairs` pairs; 0 skips it)."""
     from baxter_nash.diagrams.scenario import dump_scenario
     out = {"runs": runs, "duration_s": duration, "rounds": rounds}
     with tempfile.TemporaryDirectory() as tmp:
@@ -208,14 +192,22 @@ def bench_campaign(runs=32, duration=4.0, rounds=5):
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)
-    out.update(drift_free(out, inside, cores, overhead, efficiency))
+    floor = (dask_floor(out["bare_simulate_s_per_run"], _row_width(plan), runs, floor_pairs)
+             if floor_pairs else None)
+    out.update(drift_free(out, inside, cores, overhead, efficiency, floor))
     out["workers"] = {w: {"cluster_start_s": statistics.median(starts[w]),
                           "runs_per_s": 1.0 / out[k]}
                       for w, k in ((1, "one_worker_s_per_run"), (2, "two_workers_s_per_run"))}
     return out
 
 
-def drift_free(medians, inside, cores, overhead, efficiency):
+def _row_width(plan):
+    """How many numbers a run's row carries back from its worker (campaign.run.run_row)."""
+    from baxter_nash.diagrams.campaign.run import run_row
+    return len(run_row(plan.runs()[0].scenario))
+
+
+def drift_free(medians, inside, cores, overhead, efficiency, floor=None):
     """The campaign's overhead and parallel efficiency with the machine's drift taken
     out: each from pairs of campaigns and bare runs on one cluster (`paired_overhead`,
     `paired_parallel_efficiency`). Beside them, the overhead from its parts: the one
@@ -223,8 +215,15 @@ def drift_free(medians, inside, cores, overhead, efficiency):
     paired ratio of a worker's run, one task at a time, to this process's
     (`paired_in_run_over_bare_run`), which leaves out what the client's and scheduler's
     CPU beside the run costs it; and the machine's two-core scaling in pairs
-    (`paired_two_at_once_over_alone`). `medians`: the rounds' medians (`_round`)."""
-    return {"paired_in_run_over_bare_run": inside, "paired_two_at_once_over_alone": cores,
+    (`paired_two_at_once_over_alone`). `medians`: the rounds' medians (`_round`).
+    With Dask's floor (`dask_floor`), also how far the campaign's paired figures lie
+    beyond it (the differences of the medians)."""
+    beyond = {} if floor is None else {
+        "dask_floor": floor,
+        "overhead_beyond_dask_floor": overhead["median"] - floor["overhead"]["median"],
+        "efficiency_below_dask_floor": floor["efficiency"]["median"] - efficiency["median"]}
+    return {**beyond,
+            "paired_in_run_over_bare_run": inside, "paired_two_at_once_over_alone": cores,
             "paired_overhead": overhead, "paired_parallel_efficiency": efficiency,
             "overhead_fraction_from_parts":
                 medians["one_worker_over_its_runs"] * inside["median"] - 1.0,
@@ -234,53 +233,41 @@ def drift_free(medians, inside, cores, overhead, efficiency):
 
 def paired_overhead(plan, tmp, pairs=4):
     """The per-run overhead with the drift taken out: on one one-worker cluster, the
-    plan's runs as bare `simulate` calls here and as a campaign in turn, in the order
-    bare, campaign, campaign, bare and then the reverse (a steady drift cancels in each
-    pair); each pair's overhead is its campaigns' mean wall time a run over its bare
-    runs' mean, less 1 (`paired_figures`). Everything a campaign costs is in it but the
-    cluster's start; the idle cluster sits beside the bare runs. Beside it,
-    `in_campaign_run_over_bare_run`: the campaigns' runs' own time (their rows' `wall_time_s`)
-    over the bare runs', pair by pair, so the overhead splits into the runs' and the
-    rest."""
-    overheads, in_runs, runs = [], [], len(plan.runs())
+    plan's runs as bare `simulate` calls here and as a campaign in turn
+    (`pairs.paired_overhead_of`: bare, campaign, campaign, bare and then the reverse).
+    Everything a campaign costs is in it but the cluster's start; the idle cluster sits
+    beside the bare runs. Beside it, `in_campaign_run_over_bare_run`: the campaigns'
+    runs' own time (their rows' `wall_time_s`) over the bare runs', pair by pair, so the
+    overhead splits into the runs' and the rest."""
+    runs = len(plan.runs())
+
+    def campaign(client, name):
+        start = time.perf_counter()
+        result = run_campaign(plan, Path(tmp) / f"overhead{name}", client=client)
+        return ((time.perf_counter() - start) / runs,
+                statistics.mean(r["wall_time_s"] for r in result.rows))
     with dask_client(1) as client:
-        for p in range(pairs):
-            times = {"bare": [], "campaign": [], "in_run": []}
-            for k, kind in enumerate(_abba(p, "bare", "campaign")):
-                if kind == "bare":
-                    times[kind].append(bare_seconds_per_run(plan))
-                    continue
-                start = time.perf_counter()
-                result = run_campaign(plan, Path(tmp) / f"overhead{p}_{k}", client=client)
-                times[kind].append((time.perf_counter() - start) / runs)
-                times["in_run"].append(statistics.mean(r["wall_time_s"] for r in result.rows))
-            bare = statistics.mean(times["bare"])
-            overheads.append(statistics.mean(times["campaign"]) / bare - 1.0)
-            in_runs.append(statistics.mean(times["in_run"]) / bare)
-    return {**paired_figures(overheads), "in_campaign_run_over_bare_run": paired_figures(in_runs)}
+        return paired_overhead_of(lambda: bare_seconds_per_run(plan),
+                                  lambda name: campaign(client, name), pairs)
 
 
 def paired_parallel_efficiency(plan, tmp, pairs=4):
     """The parallel efficiency with the drift taken out: on one two-worker cluster,
-    campaigns on one of its workers and on both in turn, in the order 1 2 2 1 and then
-    2 1 1 2 (a steady drift cancels in each pair); each pair's efficiency is the mean
-    wall time of its two one-worker campaigns over twice that of its two two-worker
-    ones (`paired_figures`). Everything a campaign costs is in it (the start, the end,
+    campaigns on one of its workers and on both in turn (`pairs.paired_efficiency_of`:
+    1 2 2 1, then 2 1 1 2). Everything a campaign costs is in it (the start, the end,
     the dispatch, the client's and scheduler's CPU beside two workers) except the
     cluster's start."""
     import dask
-    efficiencies = []
+
+    def campaign_on(client, workers, w, name):
+        with dask.annotate(workers=workers[:w]):
+            start = time.perf_counter()
+            run_campaign(plan, Path(tmp) / f"pair{name}_{w}", client=client)
+            return time.perf_counter() - start
     with dask_client(2) as client:
         workers = sorted(client.scheduler_info()["workers"])
-        for p in range(pairs):
-            walls = {1: [], 2: []}
-            for k, w in enumerate(_abba(p, 1, 2)):
-                with dask.annotate(workers=workers[:w]):
-                    start = time.perf_counter()
-                    run_campaign(plan, Path(tmp) / f"pair{p}_{k}", client=client)
-                    walls[w].append(time.perf_counter() - start)
-            efficiencies.append(statistics.mean(walls[1]) / (2 * statistics.mean(walls[2])))
-    return paired_figures(efficiencies)
+        return paired_efficiency_of(lambda w, name: campaign_on(client, workers, w, name),
+                                    pairs)
 
 
 def _rounds(plan, rounds, tmp, pool, texts):

@@ -313,6 +313,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
     result["threads"] = _thread_pools()
     result["targets"] = verdicts(headline_figures(result))
     result["targets_unpaired"] = unpaired_figures(result)
+    result["campaign_beside_dask_floor"] = beside_dask_floor(result["campaign"])
     return result
 
 
@@ -353,6 +354,18 @@ def _campaign_worst(campaign, overhead, efficiency):
     by_length = campaign["by_run_length"].values()
     return {"campaign_overhead_fraction_of_bare_run": max(c[overhead] for c in by_length),
             "campaign_parallel_efficiency_two_workers": min(c[efficiency] for c in by_length)}
+
+
+def beside_dask_floor(campaign):
+    """By run length, the campaign's paired overhead and efficiency beside Dask's own
+    floor for a task of the same length (campaign_bench.drift_free): {} where the floor
+    was not measured."""
+    return {length: {"overhead": c["overhead_fraction_of_bare_run_paired"],
+                     "overhead_dask_floor": c["dask_floor"]["overhead"]["median"],
+                     "efficiency": c["parallel_efficiency_paired"],
+                     "efficiency_dask_floor": c["dask_floor"]["efficiency"]["median"]}
+            for length, c in ((campaign or {}).get("by_run_length") or {}).items()
+            if "dask_floor" in c}
 
 
 def unpaired_figures(result):

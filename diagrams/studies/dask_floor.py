@@ -1,0 +1,79 @@
+"""Dask's own floor on this machine, beside the campaign benchmark's figures: the same
+pairs (`pairs`) with a task that is only plain Python work of a run's length, holding the
+GIL throughout, and returns a row as wide as a run's. No directory, plan, YAML, store or
+diagram is involved, so what a campaign costs beyond this floor is the project's: its
+output directory, its plans and base YAML, its table, its runs' parse and their own
+behaviour inside a worker. One floor, for one kind of task: a task that releases the GIL
+for part of its time can pay more than this (see README, Performance)."""
+
+import statistics
+import time
+
+from baxter_nash.diagrams.campaign.run import dask_client
+from baxter_nash.diagrams.studies.pairs import paired_efficiency_of, paired_overhead_of
+
+CALIBRATION_ITERATIONS = 200_000
+
+
+def python_work(iterations, width):
+    """`iterations` steps of Python arithmetic, then a row of `width` numbers with its own
+    `wall_time_s`, as a campaign's run returns it (campaign.run.run_row)."""
+    start = time.perf_counter()
+    x = 0.0
+    for i in range(iterations):
+        x += i * 1e-9
+    row = {f"figure.{k}": x + k for k in range(width - 1)}
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
+
+
+def iterations_for(seconds):
+    """The iterations `python_work` takes `seconds` for on this machine now (the fastest
+    of three timings of a short batch)."""
+    best = min(python_work(CALIBRATION_ITERATIONS, 1)["wall_time_s"] for _ in range(3))
+    return max(1, round(seconds / best * CALIBRATION_ITERATIONS))
+
+
+def _bare(iterations, width, tasks):
+    start = time.perf_counter()
+    for _ in range(tasks):
+        python_work(iterations, width)
+    return (time.perf_counter() - start) / tasks
+
+
+def _campaign(client, iterations, width, tasks):
+    """The tasks submitted at once and gathered as they finish, as run_campaign does:
+    (wall time a task, the tasks' mean own time)."""
+    from dask.distributed import as_completed
+    start = time.perf_counter()
+    futures = [client.submit(python_work, iterations, width, pure=False,
+                             key=f"dask-floor-{k}-{time.time_ns()}") for k in range(tasks)]
+    rows = [f.result() for f in as_completed(futures)]
+    return ((time.perf_counter() - start) / tasks,
+            statistics.mean(r["wall_time_s"] for r in rows))
+
+
+def dask_floor(seconds, width, tasks, pairs=4):
+    """Dask's floor for `tasks` tasks of `seconds` each returning `width` numbers: the
+    per-task overhead on a one-worker cluster and the parallel efficiency on a two-worker
+    one, each from pairs as the campaign benchmark takes its own
+    (`pairs.paired_overhead_of`, `pairs.paired_efficiency_of`)."""
+    import dask
+    iterations = iterations_for(seconds)
+    with dask_client(1) as client:
+        _campaign(client, iterations, width, 2)                  # the worker's first import
+        overhead = paired_overhead_of(lambda: _bare(iterations, width, tasks),
+                                      lambda name: _campaign(client, iterations, width, tasks),
+                                      pairs)
+
+    def on(client, workers, w):
+        with dask.annotate(workers=workers[:w]):
+            start = time.perf_counter()
+            _campaign(client, iterations, width, tasks)
+            return time.perf_counter() - start
+    with dask_client(2) as client:
+        workers = sorted(client.scheduler_info()["workers"])
+        _campaign(client, iterations, width, 2)
+        efficiency = paired_efficiency_of(lambda w, name: on(client, workers, w), pairs)
+    return {"task_s": seconds, "iterations": iterations, "row_width": width,
+            "overhead": overhead, "efficiency": efficiency}

@@ -1,0 +1,66 @@
+"""Pairs that take this machine's drift out of a comparison (its speed moves by up to 1.5
+times within a minute): the two sides run back to back, their order swapped from pair to
+pair, and each figure is the median of the pairs' ratios. One implementation for every
+kind of task the campaign benchmark compares: the project's campaigns against bare
+`simulate` calls (campaign_bench) and Dask's own floor, a task of plain Python work of
+the same length (dask_floor)."""
+
+import statistics
+
+
+def in_turn(k, first, second):
+    """(first(), second()), called in that order for an even pair index k and in the
+    other order for an odd one, so that a steady drift favours neither."""
+    if k % 2:
+        b = second()
+        return first(), b
+    return first(), second()
+
+
+def abba(p, a, b):
+    """Pair p's order, a b b a, or b a a b for an odd p: a steady drift cancels in each
+    pair, and a drift's curvature over the pairs."""
+    return (a, b, b, a) if p % 2 == 0 else (b, a, a, b)
+
+
+def paired_figures(ratios):
+    """The median of paired ratios, its quartiles and the number of pairs."""
+    q1, median, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
+    return {"median": median, "quartiles": [q1, q3], "pairs": len(ratios)}
+
+
+def paired_overhead_of(bare, campaign, pairs):
+    """A campaign's per-run overhead against the same tasks run bare, in pairs (bare,
+    campaign, campaign, bare, then the reverse): each pair's overhead is its campaigns'
+    mean wall time a task over its bare side's, less 1 (`paired_figures`), and beside it
+    the campaigns' tasks' own time over the bare side's (`in_campaign_run_over_bare_run`).
+    bare(): seconds a task; campaign(name): (seconds a task, the tasks' mean own time),
+    `name` unique to the call."""
+    overheads, in_runs = [], []
+    for p in range(pairs):
+        times = {"bare": [], "campaign": [], "in_run": []}
+        for k, kind in enumerate(abba(p, "bare", "campaign")):
+            if kind == "bare":
+                times[kind].append(bare())
+                continue
+            per_task, in_run = campaign(f"{p}_{k}")
+            times[kind].append(per_task)
+            times["in_run"].append(in_run)
+        base = statistics.mean(times["bare"])
+        overheads.append(statistics.mean(times["campaign"]) / base - 1.0)
+        in_runs.append(statistics.mean(times["in_run"]) / base)
+    return {**paired_figures(overheads), "in_campaign_run_over_bare_run": paired_figures(in_runs)}
+
+
+def paired_efficiency_of(campaign_on, pairs):
+    """Two workers' parallel efficiency, in pairs of campaigns on one worker and on two (1
+    2 2 1, then 2 1 1 2): each pair's efficiency is the mean wall time of its one-worker
+    campaigns over twice that of its two-worker ones (`paired_figures`).
+    campaign_on(workers, name): a campaign's wall time on that many workers."""
+    efficiencies = []
+    for p in range(pairs):
+        walls = {1: [], 2: []}
+        for k, w in enumerate(abba(p, 1, 2)):
+            walls[w].append(campaign_on(w, f"{p}_{k}"))
+        efficiencies.append(statistics.mean(walls[1]) / (2 * statistics.mean(walls[2])))
+    return paired_figures(efficiencies)

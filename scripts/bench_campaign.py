@@ -2,11 +2,12 @@
 """Campaign throughput with 1 and 2 local Dask workers, the parallel efficiency and the
 per-run overhead against bare simulate calls (split into the part outside the runs and
 the runs' own time against bare), each also from pairs that take the machine's drift
-out, and beside them the machine's own scaling of two bare processes and Dask's own
-floor for a task of a run's length (diagrams.studies.campaign_bench, dask_floor), as JSON.
+out, and beside them the machine's own scaling of two bare processes and Dask's own cost
+for a reference task of a run's length (diagrams.studies.campaign_bench, dask_reference),
+as JSON.
 
     .venv/bin/python scripts/bench_campaign.py [--runs 32] [--duration 4]
-        [--floor-pairs 4] [--out FILE]
+        [--reference-pairs 4] [--out FILE]
 """
 
 import argparse
@@ -19,17 +20,17 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=32, help="runs per campaign (>= 2)")
     ap.add_argument("--duration", type=float, default=4.0, help="simulated s per run")
-    ap.add_argument("--floor-pairs", type=int, default=4,
-                    help="pairs of Dask's own floor (plain Python tasks; 0 skips it)")
+    ap.add_argument("--reference-pairs", type=int, default=4,
+                    help="pairs of Dask's reference task (plain Python; 0 skips it)")
     ap.add_argument("--out", default="outputs/bench_campaign.json", help="JSON file")
     args = ap.parse_args()
     if args.runs < 2:
         ap.error(f"--runs: {args.runs} is invalid; give at least 2")
     if not args.duration > 0:
         ap.error(f"--duration: {args.duration} is invalid; give a positive time")
-    if args.floor_pairs < 0:
-        ap.error(f"--floor-pairs: {args.floor_pairs} is invalid; give 0 or more")
-    result = bench_campaign(args.runs, args.duration, floor_pairs=args.floor_pairs)
+    if args.reference_pairs < 0:
+        ap.error(f"--reference-pairs: {args.reference_pairs} is invalid; give 0 or more")
+    result = bench_campaign(args.runs, args.duration, reference_pairs=args.reference_pairs)
     write_json(result, args.out)
 
 

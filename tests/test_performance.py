@@ -298,41 +298,41 @@ def test_paired_overheads_and_efficiencies_take_their_sides_in_abba_order():
     assert order == [1, 2, 2, 1, 2, 1, 1, 2] and g["median"] == pytest.approx(0.8)
 
 
-def test_dask_floors_task_takes_the_time_it_was_calibrated_for():
-    """The floor's task, calibrated for 30 ms, takes 30 ms by the wall clock (within a
+def test_the_dask_reference_task_takes_the_time_it_was_calibrated_for():
+    """The reference task, calibrated for 30 ms, takes 30 ms by the wall clock (within a
     factor of two: another test may share the cores), and returns a row of the width
     asked, with its own time as a run's row has it."""
-    from baxter_nash.diagrams.studies.dask_floor import iterations_for, python_work
+    from baxter_nash.diagrams.studies.dask_reference import iterations_for, python_work
     row = python_work(iterations_for(0.03), 120)
     assert len(row) == 120 and 0.015 < row["wall_time_s"] < 0.06
 
 
-def test_the_dask_floor_lies_beside_the_campaigns_figures():
-    """By hand: a paired overhead of 0.15 over a floor of 0.07 lies 0.08 beyond it, an
-    efficiency of 0.85 under a floor of 0.9 lies 0.05 below it; the benchmark's summary
-    sets them side by side for each run length that measured the floor."""
+def test_the_dask_reference_lies_beside_the_campaigns_figures():
+    """By hand: a paired overhead of 0.15 against a reference task's 0.07 lies 0.08 over
+    it, an efficiency of 0.85 against the reference's 0.9 lies 0.05 under it; the
+    benchmark's summary sets them side by side for each run length that measured it."""
     from baxter_nash.diagrams.studies.campaign_bench import drift_free
-    from baxter_nash.diagrams.studies.performance import beside_dask_floor
-    floor = {"overhead": {"median": 0.07}, "efficiency": {"median": 0.9}}
+    from baxter_nash.diagrams.studies.performance import beside_dask_reference
+    reference = {"overhead": {"median": 0.07}, "efficiency": {"median": 0.9}}
     f = drift_free({"one_worker_over_its_runs": 1.1}, {"median": 1.0}, {"median": 1.0},
-                   {"median": 0.15}, {"median": 0.85}, floor)
-    assert f["overhead_beyond_dask_floor"] == pytest.approx(0.08)
-    assert f["efficiency_below_dask_floor"] == pytest.approx(0.05)
+                   {"median": 0.15}, {"median": 0.85}, reference)
+    assert f["overhead_over_dask_reference"] == pytest.approx(0.08)
+    assert f["efficiency_under_dask_reference"] == pytest.approx(0.05)
     campaign = {"by_run_length": {"2 s": f, "4 s": {"overhead_fraction_of_bare_run_paired": 0.1}}}
-    assert beside_dask_floor(campaign) == {"2 s": {
-        "overhead": 0.15, "overhead_dask_floor": 0.07,
-        "efficiency": 0.85, "efficiency_dask_floor": 0.9}}
-    assert beside_dask_floor(None) == {}
+    assert beside_dask_reference(campaign) == {"2 s": {
+        "overhead": 0.15, "overhead_dask_reference": 0.07,
+        "efficiency": 0.85, "efficiency_dask_reference": 0.9}}
+    assert beside_dask_reference(None) == {}
 
 
 @pytest.mark.wallclock     # two workers need both cores
-def test_dask_floor_gives_an_overhead_and_an_efficiency():
+def test_dask_reference_gives_an_overhead_and_an_efficiency():
     """Four tasks of 20 ms (80 ms a campaign) beside Dask's start and end of 10 to 30 ms
     give an overhead of about 0.2 to 0.4: at or below 0 the two sides ran different work,
     above 3 the tasks did not run at once with their submission; two workers give an
     efficiency well above a half (two workers no faster than one) and not far above 1."""
-    from baxter_nash.diagrams.studies.dask_floor import dask_floor
-    f = dask_floor(0.02, 50, tasks=4, pairs=2)
+    from baxter_nash.diagrams.studies.dask_reference import dask_reference
+    f = dask_reference(0.02, 50, tasks=4, pairs=2)
     assert f["row_width"] == 50 and f["iterations"] > 0
     assert 0.0 < f["overhead"]["quartiles"][0] <= f["overhead"]["quartiles"][1] < 3.0
     assert 0.6 < f["efficiency"]["quartiles"][0] <= f["efficiency"]["quartiles"][1] < 1.3

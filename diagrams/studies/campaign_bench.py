@@ -5,8 +5,8 @@ the campaign's start and end, each timed in the campaign's own window) and the r
 time in the worker (against brackets of bare runs, and run by run in pairs, which takes
 the machine's drift out); beside them, the machine's own two-core scaling (two processes
 of bare runs at once against one alone), the bound under which the campaign's parallel
-efficiency is measured; and Dask's own floor for a task of a bare run's length
-(dask_floor), which shows what part of the overhead is the project's."""
+efficiency is measured; and Dask's own cost for a reference task of a bare run's length
+(dask_reference), beside which the project's part of the overhead shows."""
 
 import concurrent.futures
 import multiprocessing
@@ -18,7 +18,7 @@ from pathlib import Path
 
 from baxter_nash.diagrams.campaign.plan import load_campaign
 from baxter_nash.diagrams.campaign.run import dask_client, run_campaign, task_arguments
-from baxter_nash.diagrams.studies.dask_floor import dask_floor
+from baxter_nash.diagrams.studies.dask_reference import dask_reference
 from baxter_nash.diagrams.studies.pairs import (in_turn, paired_efficiency_of, paired_figures,
                                               paired_overhead_of)
 
@@ -163,7 +163,7 @@ def paired_two_at_once_over_alone(plan, passes=1):
     return paired_figures(ratios)
 
 
-def bench_campaign(runs=32, duration=4.0, rounds=5, floor_pairs=4):
+def bench_campaign(runs=32, duration=4.0, rounds=5, reference_pairs=4):
     """A campaign of `runs` runs on one and on two local workers against the same runs
     as bare `simulate` calls in this process. This machine's speed drifts by up to 2x
     within minutes, so each campaign is bracketed by bare runs, just before and just
@@ -175,8 +175,8 @@ def bench_campaign(runs=32, duration=4.0, rounds=5, floor_pairs=4):
     speed at that moment); the figures are the medians over `rounds` rounds. After each
     round, the machine's own scaling (`machine_parallel_efficiency`) on the same runs,
     in two processes that are not the campaign's. After the rounds, the same figures
-    with the drift taken out, from pairs (`drift_free`), and Dask's own floor for a task
-    of the bare run's length (`dask_floor`, `floor_pairs` pairs; 0 skips it)."""
+    with the drift taken out, from pairs (`drift_free`), and Dask's own cost for a
+    reference task of the bare run's length (`dask_reference`, `reference_pairs` pairs; 0 skips it)."""
     from baxter_nash.diagrams.scenario import dump_scenario
     out = {"runs": runs, "duration_s": duration, "rounds": rounds}
     with tempfile.TemporaryDirectory() as tmp:
@@ -192,9 +192,9 @@ def bench_campaign(runs=32, duration=4.0, rounds=5, floor_pairs=4):
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)
-    floor = (dask_floor(out["bare_simulate_s_per_run"], _row_width(plan), runs, floor_pairs)
-             if floor_pairs else None)
-    out.update(drift_free(out, inside, cores, overhead, efficiency, floor))
+    reference = (dask_reference(out["bare_simulate_s_per_run"], _row_width(plan), runs,
+                                reference_pairs) if reference_pairs else None)
+    out.update(drift_free(out, inside, cores, overhead, efficiency, reference))
     out["workers"] = {w: {"cluster_start_s": statistics.median(starts[w]),
                           "runs_per_s": 1.0 / out[k]}
                       for w, k in ((1, "one_worker_s_per_run"), (2, "two_workers_s_per_run"))}
@@ -207,7 +207,7 @@ def _row_width(plan):
     return len(run_row(plan.runs()[0].scenario))
 
 
-def drift_free(medians, inside, cores, overhead, efficiency, floor=None):
+def drift_free(medians, inside, cores, overhead, efficiency, reference=None):
     """The campaign's overhead and parallel efficiency with the machine's drift taken
     out: each from pairs of campaigns and bare runs on one cluster (`paired_overhead`,
     `paired_parallel_efficiency`). Beside them, the overhead from its parts: the one
@@ -216,13 +216,15 @@ def drift_free(medians, inside, cores, overhead, efficiency, floor=None):
     (`paired_in_run_over_bare_run`), which leaves out what the client's and scheduler's
     CPU beside the run costs it; and the machine's two-core scaling in pairs
     (`paired_two_at_once_over_alone`). `medians`: the rounds' medians (`_round`).
-    With Dask's floor (`dask_floor`), also how far the campaign's paired figures lie
-    beyond it (the differences of the medians)."""
-    beyond = {} if floor is None else {
-        "dask_floor": floor,
-        "overhead_beyond_dask_floor": overhead["median"] - floor["overhead"]["median"],
-        "efficiency_below_dask_floor": floor["efficiency"]["median"] - efficiency["median"]}
-    return {**beyond,
+    With Dask's cost for a reference task (`dask_reference`), also how far the campaign's
+    paired figures lie from it (the differences of the medians; below 0 the campaign
+    does better)."""
+    beside = {} if reference is None else {
+        "dask_reference": reference,
+        "overhead_over_dask_reference": overhead["median"] - reference["overhead"]["median"],
+        "efficiency_under_dask_reference":
+            reference["efficiency"]["median"] - efficiency["median"]}
+    return {**beside,
             "paired_in_run_over_bare_run": inside, "paired_two_at_once_over_alone": cores,
             "paired_overhead": overhead, "paired_parallel_efficiency": efficiency,
             "overhead_fraction_from_parts":

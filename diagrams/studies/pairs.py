@@ -2,8 +2,8 @@
 times within a minute): the two sides run back to back, their order swapped from pair to
 pair, and each figure is the median of the pairs' ratios. One implementation for every
 kind of task the campaign benchmark compares: the project's campaigns against bare
-`simulate` calls (campaign_bench) and Dask's own floor, a task of plain Python work of
-the same length (dask_floor)."""
+`simulate` calls (campaign_bench) and Dask's own cost for a reference task of plain
+Python work of the same length (dask_reference)."""
 
 import statistics
 

@@ -313,7 +313,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
     result["threads"] = _thread_pools()
     result["targets"] = verdicts(headline_figures(result))
     result["targets_unpaired"] = unpaired_figures(result)
-    result["campaign_beside_dask_floor"] = beside_dask_floor(result["campaign"])
+    result["campaign_beside_dask_reference"] = beside_dask_reference(result["campaign"])
     return result
 
 
@@ -356,16 +356,16 @@ def _campaign_worst(campaign, overhead, efficiency):
             "campaign_parallel_efficiency_two_workers": min(c[efficiency] for c in by_length)}
 
 
-def beside_dask_floor(campaign):
+def beside_dask_reference(campaign):
     """By run length, the campaign's paired overhead and efficiency beside Dask's own
-    floor for a task of the same length (campaign_bench.drift_free): {} where the floor
-    was not measured."""
+    for a reference task of the same length (campaign_bench.drift_free): {} where the
+    reference was not measured."""
     return {length: {"overhead": c["overhead_fraction_of_bare_run_paired"],
-                     "overhead_dask_floor": c["dask_floor"]["overhead"]["median"],
+                     "overhead_dask_reference": c["dask_reference"]["overhead"]["median"],
                      "efficiency": c["parallel_efficiency_paired"],
-                     "efficiency_dask_floor": c["dask_floor"]["efficiency"]["median"]}
+                     "efficiency_dask_reference": c["dask_reference"]["efficiency"]["median"]}
             for length, c in ((campaign or {}).get("by_run_length") or {}).items()
-            if "dask_floor" in c}
+            if "dask_reference" in c}
 
 
 def unpaired_figures(result):

@@ -1,10 +1,11 @@
-"""Dask's own floor on this machine, beside the campaign benchmark's figures: the same
-pairs (`pairs`) with a task that is only plain Python work of a run's length, holding the
-GIL throughout, and returns a row as wide as a run's. No directory, plan, YAML, store or
-diagram is involved, so what a campaign costs beyond this floor is the project's: its
-output directory, its plans and base YAML, its table, its runs' parse and their own
-behaviour inside a worker. One floor, for one kind of task: a task that releases the GIL
-for part of its time can pay more than this (see README, Performance)."""
+"""Dask's own cost on this machine for a reference task, beside the campaign benchmark's
+figures: the same pairs (`pairs`) with a task that is only plain Python work of a run's
+length, holding the GIL throughout, and returns a row as wide as a run's. No directory,
+plan, YAML, store or diagram is involved, so where a campaign costs more than the
+reference the difference is the project's (its output directory, plans and base YAML,
+table, the runs' parse and their behaviour inside a worker). It is a reference, not a
+lower bound: a run, which releases the GIL in its C++ simulation, can pay less than it
+(README, Performance)."""
 
 import statistics
 import time
@@ -47,14 +48,14 @@ def _campaign(client, iterations, width, tasks):
     from dask.distributed import as_completed
     start = time.perf_counter()
     futures = [client.submit(python_work, iterations, width, pure=False,
-                             key=f"dask-floor-{k}-{time.time_ns()}") for k in range(tasks)]
+                             key=f"dask-reference-{k}-{time.time_ns()}") for k in range(tasks)]
     rows = [f.result() for f in as_completed(futures)]
     return ((time.perf_counter() - start) / tasks,
             statistics.mean(r["wall_time_s"] for r in rows))
 
 
-def dask_floor(seconds, width, tasks, pairs=4):
-    """Dask's floor for `tasks` tasks of `seconds` each returning `width` numbers: the
+def dask_reference(seconds, width, tasks, pairs=4):
+    """Dask's cost for `tasks` reference tasks of `seconds` each returning `width` numbers: the
     per-task overhead on a one-worker cluster and the parallel efficiency on a two-worker
     one, each from pairs as the campaign benchmark takes its own
     (`pairs.paired_overhead_of`, `pairs.paired_efficiency_of`)."""

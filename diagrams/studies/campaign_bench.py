@@ -142,7 +142,7 @@ def paired_in_run_over_bare_run(plan, passes=2):
         worker = list(client.scheduler_info()["workers"])
         for k, (run, args) in enumerate(task_arguments(plan, plan.runs()) * passes):
             here, there = in_turn(k, lambda: _seconds_per_simulate([run.scenario]),
-                                   lambda: _on_workers(client, args, worker)[0])
+                                  lambda: _on_workers(client, args, worker)[0])
             ratios.append(there / here)
     return paired_figures(ratios)
 
@@ -158,7 +158,7 @@ def paired_two_at_once_over_alone(plan, passes=1):
         workers = sorted(client.scheduler_info()["workers"])
         for k, (_, args) in enumerate(task_arguments(plan, plan.runs()) * passes):
             one, at_once = in_turn(k, lambda: _on_workers(client, args, workers[:1])[0],
-                                    lambda: statistics.mean(_on_workers(client, args, workers)))
+                                   lambda: statistics.mean(_on_workers(client, args, workers)))
             ratios.append(at_once / one)
     return paired_figures(ratios)
 
@@ -176,7 +176,8 @@ def bench_campaign(runs=32, duration=4.0, rounds=5, reference_pairs=4):
     round, the machine's own scaling (`machine_parallel_efficiency`) on the same runs,
     in two processes that are not the campaign's. After the rounds, the same figures
     with the drift taken out, from pairs (`drift_free`), and Dask's own cost for a
-    reference task of the bare run's length (`dask_reference`, `reference_pairs` pairs; 0 skips it)."""
+    reference task of the bare run's length (`dask_reference`, `reference_pairs` pairs;
+    0 skips it)."""
     from baxter_nash.diagrams.scenario import dump_scenario
     out = {"runs": runs, "duration_s": duration, "rounds": rounds}
     with tempfile.TemporaryDirectory() as tmp:

@@ -357,7 +357,7 @@ def _campaign_worst(campaign, overhead, efficiency):
 
 
 def beside_dask_reference(campaign):
-    """By run length, the campaign's paired overhead and efficiency beside Dask's own
+    """By run length, the campaign's paired overhead and efficiency beside Dask's own figures
     for a reference task of the same length (campaign_bench.drift_free): {} where the
     reference was not measured."""
     return {length: {"overhead": c["overhead_fraction_of_bare_run_paired"],

@@ -325,14 +325,24 @@ def test_the_dask_reference_lies_beside_the_campaigns_figures():
     assert beside_dask_reference(None) == {}
 
 
+def test_the_dask_reference_gives_an_overhead():
+    """Two tasks of 20 ms (40 ms a campaign) beside Dask's start and end of 10 to 40 ms
+    give an overhead of about 0.3 to 1: at or below 0 the two sides ran different work
+    (the drift of this machine's speed, up to 1.5 times within a minute, could not undo
+    that much), above 3 the tasks did not run at once with their submission. Inside the
+    worker a task takes about its bare time."""
+    from baxter_nash.diagrams.studies.dask_reference import iterations_for, reference_overhead
+    f = reference_overhead(iterations_for(0.02), 50, tasks=2, pairs=2)
+    assert 0.0 < f["quartiles"][0] <= f["quartiles"][1] < 3.0
+    assert 0.5 < f["in_campaign_run_over_bare_run"]["median"] < 2.0
+
+
 @pytest.mark.wallclock     # two workers need both cores
-def test_dask_reference_gives_an_overhead_and_an_efficiency():
-    """Four tasks of 20 ms (80 ms a campaign) beside Dask's start and end of 10 to 30 ms
-    give an overhead of about 0.2 to 0.4: at or below 0 the two sides ran different work,
-    above 3 the tasks did not run at once with their submission; two workers give an
-    efficiency well above a half (two workers no faster than one) and not far above 1."""
-    from baxter_nash.diagrams.studies.dask_reference import dask_reference
-    f = dask_reference(0.02, 50, tasks=4, pairs=2)
-    assert f["row_width"] == 50 and f["iterations"] > 0
-    assert 0.0 < f["overhead"]["quartiles"][0] <= f["overhead"]["quartiles"][1] < 3.0
-    assert 0.6 < f["efficiency"]["quartiles"][0] <= f["efficiency"]["quartiles"][1] < 1.3
+def test_the_dask_reference_gives_an_efficiency():
+    """Sixteen tasks of 40 ms: 640 ms a campaign on one worker, about 400 ms on two with
+    Dask's start, end and dispatch, an efficiency of about 0.8 (quartiles 0.72 to 0.84 in
+    three runs), where two workers no faster than one give 0.5. (Four tasks of 20 ms left
+    too little between the two: 0.59 in one CI run.)"""
+    from baxter_nash.diagrams.studies.dask_reference import iterations_for, reference_efficiency
+    f = reference_efficiency(iterations_for(0.04), 50, tasks=16, pairs=2)
+    assert 0.6 < f["quartiles"][0] <= f["quartiles"][1] < 1.3

@@ -55,17 +55,30 @@ def _campaign(client, iterations, width, tasks):
 
 
 def dask_reference(seconds, width, tasks, pairs=4):
-    """Dask's cost for `tasks` reference tasks of `seconds` each returning `width` numbers: the
-    per-task overhead on a one-worker cluster and the parallel efficiency on a two-worker
-    one, each from pairs as the campaign benchmark takes its own
-    (`pairs.paired_overhead_of`, `pairs.paired_efficiency_of`)."""
-    import dask
+    """Dask's cost for `tasks` reference tasks of `seconds` each returning `width` numbers:
+    the per-task overhead on a one-worker cluster (`reference_overhead`) and the parallel
+    efficiency on a two-worker one (`reference_efficiency`), each from pairs as the
+    campaign benchmark takes its own."""
     iterations = iterations_for(seconds)
+    return {"task_s": seconds, "iterations": iterations, "row_width": width,
+            "overhead": reference_overhead(iterations, width, tasks, pairs),
+            "efficiency": reference_efficiency(iterations, width, tasks, pairs)}
+
+
+def reference_overhead(iterations, width, tasks, pairs):
+    """The tasks bare here against a one-worker campaign of them, in pairs
+    (`pairs.paired_overhead_of`)."""
     with dask_client(1) as client:
         _campaign(client, iterations, width, 2)                  # the worker's first import
-        overhead = paired_overhead_of(lambda: _bare(iterations, width, tasks),
-                                      lambda name: _campaign(client, iterations, width, tasks),
-                                      pairs)
+        return paired_overhead_of(lambda: _bare(iterations, width, tasks),
+                                  lambda name: _campaign(client, iterations, width, tasks),
+                                  pairs)
+
+
+def reference_efficiency(iterations, width, tasks, pairs):
+    """A campaign of the tasks on one and on both workers of a two-worker cluster, in
+    pairs (`pairs.paired_efficiency_of`)."""
+    import dask
 
     def on(client, workers, w):
         with dask.annotate(workers=workers[:w]):
@@ -75,6 +88,4 @@ def dask_reference(seconds, width, tasks, pairs=4):
     with dask_client(2) as client:
         workers = sorted(client.scheduler_info()["workers"])
         _campaign(client, iterations, width, 2)
-        efficiency = paired_efficiency_of(lambda w, name: on(client, workers, w), pairs)
-    return {"task_s": seconds, "iterations": iterations, "row_width": width,
-            "overhead": overhead, "efficiency": efficiency}
+        return paired_efficiency_of(lambda w, name: on(client, workers, w), pairs)

@@ -326,15 +326,17 @@ def test_the_dask_reference_lies_beside_the_campaigns_figures():
 
 
 def test_the_dask_reference_gives_an_overhead():
-    """Two tasks of 20 ms (40 ms a campaign) beside Dask's start and end of 10 to 40 ms
-    give an overhead of about 0.3 to 1: at or below 0 the two sides ran different work
-    (the drift of this machine's speed, up to 1.5 times within a minute, could not undo
-    that much), above 3 the tasks did not run at once with their submission. Inside the
-    worker a task takes about its bare time."""
+    """Two tasks of 20 ms (40 ms a campaign) beside Dask's start and end of 10 to 40 ms:
+    a campaign takes longer a task than its tasks' own time inside it, pair by pair, so
+    its overhead stays above its tasks' in-worker ratio less 1 (the drift of this
+    machine's speed can put either side first; it once gave an overhead quartile of
+    -0.02 where the tasks inside ran at 0.85 times bare). A task inside the worker takes
+    about its bare time (within the drift's 1.5 times), and above 3 the tasks did not
+    run at once with their submission."""
     from baxter_nash.diagrams.studies.dask_reference import iterations_for, reference_overhead
     f = reference_overhead(iterations_for(0.02), 50, tasks=2, pairs=2)
-    assert 0.0 < f["quartiles"][0] <= f["quartiles"][1] < 3.0
-    assert 0.5 < f["in_campaign_run_over_bare_run"]["median"] < 2.0
+    inside = f["in_campaign_run_over_bare_run"]["median"]
+    assert 0.5 < inside < 1.0 + f["median"] and f["quartiles"][1] < 3.0
 
 
 @pytest.mark.wallclock     # two workers need both cores

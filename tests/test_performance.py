@@ -178,12 +178,13 @@ def test_paired_bare_runs_and_campaigns_give_an_overhead(tmp_path):
 def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
     """Two pairs of campaigns (1 2 2 1, 2 1 1 2) on one cluster: each pair's efficiency
     lies well above a half, which two workers no faster than one would give (the one
-    worker's campaigns not held to one worker), and not far above 1. Four runs of 1 s
-    (about 45 ms each) beside a start and end of about 70 ms give about 0.8; with the
-    one-worker campaigns on both workers it gave 0.59 (and 0.66, with the annotation,
-    beside another test process: so it runs alone)."""
+    worker's campaigns not held to one worker), and not far above 1. Eight runs of 2 s
+    (about 80 ms each) beside a start and end of about 70 ms gave quartiles of 0.80 to
+    0.92 in three runs; with the one-worker campaigns let onto both workers, 0.50 to 0.52
+    in two. (Four runs of 1 s left too little between the two: 0.66 beside another test
+    process, so it runs alone, and 0.63 alone in one CI run.)"""
     from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_parallel_efficiency
-    f = paired_parallel_efficiency(_plan(4, 1.0, tmp_path), tmp_path, pairs=2)
+    f = paired_parallel_efficiency(_plan(8, 2.0, tmp_path), tmp_path, pairs=2)
     assert f["pairs"] == 2 and 0.68 < f["quartiles"][0] <= f["quartiles"][1] < 1.3
 
 

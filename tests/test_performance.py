@@ -321,8 +321,9 @@ def test_the_dask_reference_lies_beside_the_campaigns_figures():
     assert f["efficiency_under_dask_reference"] == pytest.approx(0.05)
     campaign = {"by_run_length": {"2 s": f, "4 s": {"overhead_fraction_of_bare_run_paired": 0.1}}}
     assert beside_dask_reference(campaign) == {"2 s": {
-        "overhead": 0.15, "overhead_dask_reference": 0.07,
-        "efficiency": 0.85, "efficiency_dask_reference": 0.9}}
+        "overhead_fraction_of_bare_run_paired": 0.15,
+        "overhead_fraction_of_bare_run_dask_reference": 0.07,
+        "parallel_efficiency_paired": 0.85, "parallel_efficiency_dask_reference": 0.9}}
     assert beside_dask_reference(None) == {}
 
 

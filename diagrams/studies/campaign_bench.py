@@ -19,8 +19,8 @@ from pathlib import Path
 from baxter_nash.diagrams.campaign.plan import load_campaign
 from baxter_nash.diagrams.campaign.run import dask_client, run_campaign, task_arguments
 from baxter_nash.diagrams.studies.dask_reference import dask_reference
-from baxter_nash.diagrams.studies.pairs import (in_turn, paired_efficiency_of, paired_figures,
-                                              paired_overhead_of)
+from baxter_nash.diagrams.studies.pairs import (in_turn, paired_efficiency_on_two_workers,
+                                              paired_figures, paired_overhead_on_one_worker)
 
 CAMPAIGN = """\
 base:
@@ -222,6 +222,8 @@ def drift_free(medians, inside, cores, overhead, efficiency, reference=None):
     does better)."""
     beside = {} if reference is None else {
         "dask_reference": reference,
+        "overhead_fraction_of_bare_run_dask_reference": reference["overhead"]["median"],
+        "parallel_efficiency_dask_reference": reference["efficiency"]["median"],
         "overhead_over_dask_reference": overhead["median"] - reference["overhead"]["median"],
         "efficiency_under_dask_reference":
             reference["efficiency"]["median"] - efficiency["median"]}
@@ -237,7 +239,8 @@ def drift_free(medians, inside, cores, overhead, efficiency, reference=None):
 def paired_overhead(plan, tmp, pairs=4):
     """The per-run overhead with the drift taken out: on one one-worker cluster, the
     plan's runs as bare `simulate` calls here and as a campaign in turn
-    (`pairs.paired_overhead_of`: bare, campaign, campaign, bare and then the reverse).
+    (`pairs.paired_overhead_on_one_worker`: bare, campaign, campaign, bare and then the
+    reverse).
     Everything a campaign costs is in it but the cluster's start; the idle cluster sits
     beside the bare runs. Beside it, `in_campaign_run_over_bare_run`: the campaigns'
     runs' own time (their rows' `wall_time_s`) over the bare runs', pair by pair, so the
@@ -249,28 +252,18 @@ def paired_overhead(plan, tmp, pairs=4):
         result = run_campaign(plan, Path(tmp) / f"overhead{name}", client=client)
         return ((time.perf_counter() - start) / runs,
                 statistics.mean(r["wall_time_s"] for r in result.rows))
-    with dask_client(1) as client:
-        return paired_overhead_of(lambda: bare_seconds_per_run(plan),
-                                  lambda name: campaign(client, name), pairs)
+    return paired_overhead_on_one_worker(lambda: bare_seconds_per_run(plan), campaign, pairs)
 
 
 def paired_parallel_efficiency(plan, tmp, pairs=4):
     """The parallel efficiency with the drift taken out: on one two-worker cluster,
-    campaigns on one of its workers and on both in turn (`pairs.paired_efficiency_of`:
-    1 2 2 1, then 2 1 1 2). Everything a campaign costs is in it (the start, the end,
-    the dispatch, the client's and scheduler's CPU beside two workers) except the
-    cluster's start."""
-    import dask
-
-    def campaign_on(client, workers, w, name):
-        with dask.annotate(workers=workers[:w]):
-            start = time.perf_counter()
-            run_campaign(plan, Path(tmp) / f"pair{name}_{w}", client=client)
-            return time.perf_counter() - start
-    with dask_client(2) as client:
-        workers = sorted(client.scheduler_info()["workers"])
-        return paired_efficiency_of(lambda w, name: campaign_on(client, workers, w, name),
-                                    pairs)
+    campaigns on one of its workers and on both in turn
+    (`pairs.paired_efficiency_on_two_workers`: 1 2 2 1, then 2 1 1 2). Everything a
+    campaign costs is in it (the start, the end, the dispatch, the client's and
+    scheduler's CPU beside two workers) except the cluster's start."""
+    return paired_efficiency_on_two_workers(
+        lambda client, name: run_campaign(plan, Path(tmp) / f"pair{name}", client=client),
+        pairs)
 
 
 def _rounds(plan, rounds, tmp, pool, texts):

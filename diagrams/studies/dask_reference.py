@@ -10,8 +10,8 @@ lower bound: a run, which releases the GIL in its C++ simulation, can pay less t
 import statistics
 import time
 
-from baxter_nash.diagrams.campaign.run import dask_client
-from baxter_nash.diagrams.studies.pairs import paired_efficiency_of, paired_overhead_of
+from baxter_nash.diagrams.studies.pairs import (paired_efficiency_on_two_workers,
+                                              paired_overhead_on_one_worker)
 
 CALIBRATION_ITERATIONS = 200_000
 
@@ -67,25 +67,16 @@ def dask_reference(seconds, width, tasks, pairs=4):
 
 def reference_overhead(iterations, width, tasks, pairs):
     """The tasks bare here against a one-worker campaign of them, in pairs
-    (`pairs.paired_overhead_of`)."""
-    with dask_client(1) as client:
-        _campaign(client, iterations, width, 2)                  # the worker's first import
-        return paired_overhead_of(lambda: _bare(iterations, width, tasks),
-                                  lambda name: _campaign(client, iterations, width, tasks),
-                                  pairs)
+    (`pairs.paired_overhead_on_one_worker`)."""
+    return paired_overhead_on_one_worker(
+        lambda: _bare(iterations, width, tasks),
+        lambda client, name: _campaign(client, iterations, width, tasks), pairs,
+        warm=lambda client: _campaign(client, iterations, width, 2))   # the first import
 
 
 def reference_efficiency(iterations, width, tasks, pairs):
     """A campaign of the tasks on one and on both workers of a two-worker cluster, in
-    pairs (`pairs.paired_efficiency_of`)."""
-    import dask
-
-    def on(client, workers, w):
-        with dask.annotate(workers=workers[:w]):
-            start = time.perf_counter()
-            _campaign(client, iterations, width, tasks)
-            return time.perf_counter() - start
-    with dask_client(2) as client:
-        workers = sorted(client.scheduler_info()["workers"])
-        _campaign(client, iterations, width, 2)
-        return paired_efficiency_of(lambda w, name: on(client, workers, w), pairs)
+    pairs (`pairs.paired_efficiency_on_two_workers`)."""
+    return paired_efficiency_on_two_workers(
+        lambda client, name: _campaign(client, iterations, width, tasks), pairs,
+        warm=lambda client: _campaign(client, iterations, width, 2))

@@ -3,9 +3,12 @@ times within a minute): the two sides run back to back, their order swapped from
 pair, and each figure is the median of the pairs' ratios. One implementation for every
 kind of task the campaign benchmark compares: the project's campaigns against bare
 `simulate` calls (campaign_bench) and Dask's own cost for a reference task of plain
-Python work of the same length (dask_reference)."""
+Python work of the same length (dask_reference). The cluster-level pairs
+(`paired_overhead_on_one_worker`, `paired_efficiency_on_two_workers`) start the local
+cluster and hold a campaign to one or both of its workers for both kinds."""
 
 import statistics
+import time
 
 
 def in_turn(k, first, second):
@@ -64,3 +67,32 @@ def paired_efficiency_of(campaign_on, pairs):
             walls[w].append(campaign_on(w, f"{p}_{k}"))
         efficiencies.append(statistics.mean(walls[1]) / (2 * statistics.mean(walls[2])))
     return paired_figures(efficiencies)
+
+
+def paired_overhead_on_one_worker(bare, campaign, pairs, warm=None):
+    """`paired_overhead_of` on a new one-worker local cluster. campaign(client, name):
+    (seconds a task, the tasks' mean own time); warm(client), if given, runs once first."""
+    from baxter_nash.diagrams.campaign.run import dask_client
+    with dask_client(1) as client:
+        if warm is not None:
+            warm(client)
+        return paired_overhead_of(bare, lambda name: campaign(client, name), pairs)
+
+
+def paired_efficiency_on_two_workers(campaign, pairs, warm=None):
+    """`paired_efficiency_of` on a new two-worker local cluster: campaign(client, name)
+    runs one campaign, timed here, held to the first worker or let onto both
+    (dask.annotate); warm(client), if given, runs once first."""
+    import dask
+    from baxter_nash.diagrams.campaign.run import dask_client
+    with dask_client(2) as client:
+        workers = sorted(client.scheduler_info()["workers"])
+        if warm is not None:
+            warm(client)
+
+        def on(w, name):
+            with dask.annotate(workers=workers[:w]):
+                start = time.perf_counter()
+                campaign(client, f"{name}_{w}")
+                return time.perf_counter() - start
+        return paired_efficiency_of(on, pairs)

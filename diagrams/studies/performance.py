@@ -360,12 +360,14 @@ def beside_dask_reference(campaign):
     """By run length, the campaign's paired overhead and efficiency beside Dask's own figures
     for a reference task of the same length (campaign_bench.drift_free): {} where the
     reference was not measured."""
-    return {length: {"overhead": c["overhead_fraction_of_bare_run_paired"],
-                     "overhead_dask_reference": c["dask_reference"]["overhead"]["median"],
-                     "efficiency": c["parallel_efficiency_paired"],
-                     "efficiency_dask_reference": c["dask_reference"]["efficiency"]["median"]}
+    return {length: {k: c[k] for k in BESIDE_DASK_REFERENCE}
             for length, c in ((campaign or {}).get("by_run_length") or {}).items()
             if "dask_reference" in c}
+
+
+BESIDE_DASK_REFERENCE = ("overhead_fraction_of_bare_run_paired",
+                         "overhead_fraction_of_bare_run_dask_reference",
+                         "parallel_efficiency_paired", "parallel_efficiency_dask_reference")
 
 
 def unpaired_figures(result):

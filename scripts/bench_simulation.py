@@ -5,8 +5,10 @@ the loops against the simplest all-C++ Drake loop of the same law (interleaved, 
 the Nash solve against Drake's LQR (also with both cores busy), the contact main job, a
 campaign's overhead and parallel efficiency at runs of 2, 4 and 8 simulated s (the worst
 counts); the reference loops' code is in that module. The targets take each figure with
-the machine's drift taken out (paired); the minimums' and brackets' figures are beside
-them ("targets_unpaired").
+the machine's drift taken out (paired); a target measured in pairs also gives each
+figure's range of pairs, how sure a range is to hold its median, and whether the ranges
+settle the verdict ("settled"); the minimums' and brackets' figures are beside them
+("targets_unpaired").
 
     .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--campaign-runs 16]
         [--no-contact] [--out FILE]

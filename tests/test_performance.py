@@ -190,9 +190,56 @@ def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
 
 def test_paired_ratios_give_their_median_and_quartiles():
     from baxter_nash.diagrams.studies.pairs import paired_figures
-    f = paired_figures([0.9, 1.0, 1.1, 1.2, 1.3])
+    f = paired_figures([1.2, 0.9, 1.3, 1.0, 1.1])
     assert f == {"median": pytest.approx(1.1), "quartiles": [pytest.approx(1.0),
-                                                              pytest.approx(1.2)], "pairs": 5}
+                                                              pytest.approx(1.2)], "pairs": 5,
+                 "range": [0.9, 1.3], "range_confidence": 1 - 2 / 32,
+                 "ratios": [1.2, 0.9, 1.3, 1.0, 1.1]}
+
+
+@pytest.mark.parametrize("n", [4, 5, 8])
+def test_a_range_of_pairs_holds_the_median_as_often_as_its_confidence_says(n):
+    """Against sampling: ranges of n draws of a skewed distribution (lognormal, median 1)
+    hold its median in the fraction of trials `range_confidence` gives (40,000 trials:
+    the fraction's standard error is under 0.002)."""
+    from baxter_nash.diagrams.studies.pairs import range_confidence
+    draws = np.random.default_rng(n).lognormal(0.0, 0.8, size=(40_000, n))
+    held = np.mean((draws.min(axis=1) <= 1.0) & (draws.max(axis=1) >= 1.0))
+    assert held == pytest.approx(range_confidence(n), abs=0.01)
+
+
+def _pairs(*ranges):
+    """Paired figures with these ranges, each median at its range's middle."""
+    return [{"median": (lo + hi) / 2, "range": [lo, hi], "range_confidence": 0.875}
+            for lo, hi in ranges]
+
+
+def test_a_verdict_is_settled_only_where_the_pairs_ranges_lie_on_one_side_of_its_bound():
+    """By hand, for the overhead's at most 0.1 and the efficiency's at least 0.9: a
+    target that holds is settled when every run length's range lies within the bound;
+    one that misses, when some length's whole range lies beyond it; a target not
+    measured in pairs has no such verdict."""
+    from baxter_nash.diagrams.studies.performance import verdicts
+    overhead, efficiency = ("campaign_overhead_fraction_of_bare_run",
+                            "campaign_parallel_efficiency_two_workers")
+    cases = [  # (overhead's ranges, efficiency's ranges, (holds, settled) of each)
+        (((0.02, 0.08), (0.05, 0.09)), ((0.91, 0.99), (0.92, 0.95)), (True, True), (True, True)),
+        (((0.02, 0.08), (0.05, 0.12)), ((0.85, 0.99), (0.92, 0.95)), (True, False), (True, False)),
+        (((0.11, 0.2), (0.05, 0.09)), ((0.8, 0.89), (0.92, 0.95)), (False, True), (False, True)),
+        (((0.08, 0.2), (0.05, 0.09)), ((0.8, 0.95), (0.92, 0.95)), (False, False),
+         (False, False))]
+    for o, e, o_verdict, e_verdict in cases:
+        pairs = {overhead: _pairs(*o), efficiency: _pairs(*e)}
+        figures = {overhead: max(f["median"] for f in pairs[overhead]),
+                   efficiency: min(f["median"] for f in pairs[efficiency]),
+                   "nash_solve_over_lqr": 2.0}
+        v = verdicts(figures, pairs)
+        assert (v[overhead]["holds"], v[overhead]["settled"]) == o_verdict, o
+        assert (v[efficiency]["holds"], v[efficiency]["settled"]) == e_verdict, e
+        assert v[overhead]["ranges"] == [list(r) for r in o]
+    assert verdicts({"nash_solve_over_lqr": 2.0})["nash_solve_over_lqr"] == {
+        "measured": 2.0, "target": "at most 5", "holds": True, "ranges": None,
+        "range_confidence": None, "settled": None}
 
 
 def test_a_runs_own_time_lies_inside_its_campaigns(tmp_path):
@@ -249,8 +296,8 @@ def test_a_run_ratio_is_paired_by_round_and_the_targets_take_the_paired_figures(
     1.8 and 1.1 s: paired 0.9, 0.9 and 1.0, median 0.9, where the minimums give
     0.9 / 1.0. The targets take the paired run ratio and the campaigns' drift-free
     figures, the worst over the run lengths; the minimums' and brackets' beside them."""
-    from baxter_nash.diagrams.studies.performance import (headline_figures, paired_ratio,
-                                                          unpaired_figures)
+    from baxter_nash.diagrams.studies.performance import (headline_figures, headline_pairs,
+                                                          paired_ratio, unpaired_figures)
     walls = {"run": [1.0, 2.0, 1.1], "cpp": [0.9, 1.8, 1.1]}
     assert paired_ratio(walls, "run", "cpp") == pytest.approx(0.9)
     lengths = {"2 s": {"overhead_fraction_of_bare_run_paired": 0.08,
@@ -271,6 +318,12 @@ def test_a_run_ratio_is_paired_by_round_and_the_targets_take_the_paired_figures(
     u = unpaired_figures(result)
     assert (u["run_over_simplest_cpp"], u["campaign_overhead_fraction_of_bare_run"],
             u["campaign_parallel_efficiency_two_workers"]) == (0.85, 0.2, 0.8)
+    lengths["2 s"].update(paired_overhead="o2", paired_parallel_efficiency="e2")
+    lengths["8 s"].update(paired_overhead="o8", paired_parallel_efficiency="e8")
+    result["rtf_ratio_nash_over_cpp_pairs"] = {"ideal_run": "r", "beside_run": None}
+    assert headline_pairs(result) == {"run_over_simplest_cpp": ["r"],
+                                      "campaign_overhead_fraction_of_bare_run": ["o2", "o8"],
+                                      "campaign_parallel_efficiency_two_workers": ["e2", "e8"]}
 
 
 def test_pairs_are_timed_in_turn():

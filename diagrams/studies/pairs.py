@@ -27,9 +27,32 @@ def abba(p, a, b):
 
 
 def paired_figures(ratios):
-    """The median of paired ratios, its quartiles and the number of pairs."""
+    """The median of paired ratios, its quartiles, the number of pairs, the pairs' range
+    and how sure that range is to hold the median of the distribution the pairs are drawn
+    from (`range_confidence`), and the ratios themselves."""
     q1, median, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
-    return {"median": median, "quartiles": [q1, q3], "pairs": len(ratios)}
+    return {"median": median, "quartiles": [q1, q3], "pairs": len(ratios),
+            "range": [min(ratios), max(ratios)],
+            "range_confidence": range_confidence(len(ratios)), "ratios": list(ratios)}
+
+
+def range_confidence(n):
+    """The probability that n independent draws of a continuous distribution have its
+    median between their smallest and largest: all n fall on one side of it with
+    probability 2 (1/2)^n, whatever the distribution (0.875 for 4 pairs, 0.9375 for 5)."""
+    return 1.0 - 2.0 * 0.5 ** n
+
+
+def settled(holds, kind, bound, figures):
+    """Whether pairs settle a target's verdict: for a target that holds, every
+    figure's pairs' range lies on the bound's good side; for one that misses, some
+    figure's whole range lies beyond it (`paired_figures`; kind "at least" or "at most").
+    Each range holds its median with its `range_confidence`."""
+    beyond = (lambda lo, hi: hi < bound) if kind == "at least" else (lambda lo, hi: lo > bound)
+    within = (lambda lo, hi: lo >= bound) if kind == "at least" else (lambda lo, hi: hi <= bound)
+    test = within if holds else beyond
+    found = [test(*f["range"]) for f in figures]
+    return all(found) if holds else any(found)
 
 
 def paired_overhead_of(bare, campaign, pairs):

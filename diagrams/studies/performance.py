@@ -29,6 +29,7 @@ from baxter_nash.diagrams.loop.closed_loop import build_closed_loop, initial_sta
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.simulate import LimitsCheck, advance_checked, make_simulator
 from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, add_arm, arm_plant
+from baxter_nash.diagrams.studies.pairs import paired_figures, settled
 
 
 @dataclass
@@ -246,11 +247,16 @@ def loop_timings(ideal, twin, repetitions=5, beside=None):
     return timings, loops, walls
 
 
+def paired_ratios(walls, a, b):
+    """Round by round, loop b's wall time over loop a's in the same round (the two run
+    next to each other: `loop_timings` orders them so), which the machine's drift between
+    rounds does not enter as it enters a ratio of two minimums."""
+    return [wb / wa for wa, wb in zip(walls[a], walls[b])]
+
+
 def paired_ratio(walls, a, b):
-    """The median over the rounds of loop b's wall time over loop a's in the same round
-    (the two run next to each other: `loop_timings` orders them so), which the machine's
-    drift between rounds does not enter as it enters a ratio of two minimums."""
-    return statistics.median(wb / wa for wa, wb in zip(walls[a], walls[b]))
+    """The median over the rounds of `paired_ratios`."""
+    return statistics.median(paired_ratios(walls, a, b))
 
 
 TARGETS = {   # issue 25: (figure, at least or at most, bound)
@@ -263,15 +269,28 @@ TARGETS = {   # issue 25: (figure, at least or at most, bound)
 }
 
 
-def verdicts(figures):
-    """Each target's measured figure, its bound and whether it holds."""
+def verdicts(figures, pairs=None):
+    """Each target's measured figure, its bound and whether it holds. Where the figure is
+    the worst median of pairs (`pairs`: {target: [paired_figures of each]}, from
+    `headline_pairs`), also each figure's range of pairs (in that order), the least
+    confidence of the ranges, and whether the pairs settle the verdict (pairs.settled);
+    else these are None."""
     out = {}
     for name, (kind, bound) in TARGETS.items():
         value = figures.get(name)
         holds = None if value is None else (value >= bound if kind == "at least"
                                             else value <= bound)
-        out[name] = {"measured": value, "target": f"{kind} {bound:g}", "holds": holds}
+        out[name] = {"measured": value, "target": f"{kind} {bound:g}", "holds": holds,
+                     **_settled(holds, kind, bound, (pairs or {}).get(name))}
     return out
+
+
+def _settled(holds, kind, bound, figures):
+    if holds is None or not figures:
+        return {"ranges": None, "range_confidence": None, "settled": None}
+    return {"ranges": [f["range"] for f in figures],
+            "range_confidence": min(f["range_confidence"] for f in figures),
+            "settled": settled(holds, kind, bound, figures)}
 
 
 def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, contact=True,
@@ -288,14 +307,18 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
               "ideal_logged": ratio("ideal_nash_logged", "ideal_cpp_logged"),
               "ideal_unlogged": ratio("ideal_nash_unlogged", "ideal_cpp_unlogged"),
               "twin_logged": ratio("twin_nash_logged", "twin_cpp_logged")}
-    paired = {"ideal_run": paired_ratio(walls, "ideal_nash_run", "ideal_cpp_logged")}
+    runs = {"ideal_run": ("ideal_nash_run", "ideal_cpp_logged")}
     if beside is not None:
         ratios["beside_run"] = ratio("beside_nash_run", "beside_cpp_logged")
-        paired["beside_run"] = paired_ratio(walls, "beside_nash_run", "beside_cpp_logged")
+        runs["beside_run"] = ("beside_nash_run", "beside_cpp_logged")
+    paired = {k: paired_ratio(walls, *loops_of) for k, loops_of in runs.items()}
+    pairs = {k: paired_figures(paired_ratios(walls, *loops_of)) if repetitions >= 2 else None
+             for k, loops_of in runs.items()}
     result = {
         "timings": timings,
         "rtf_ratio_nash_over_cpp": ratios,
         "rtf_ratio_nash_over_cpp_paired": paired,
+        "rtf_ratio_nash_over_cpp_pairs": pairs,
         "twin_real_time_factor": twin.duration / timings["twin_nash_logged"]["min_s"],
         "twin_real_time_factor_as_run": twin.duration / timings["twin_nash_run"]["min_s"],
         "controller_step_us": {"nash": controller_step_us(loops["ideal_nash_unlogged"],
@@ -311,7 +334,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
     if campaign_runs:
         result["campaign"] = campaign_beside(campaign_runs)
     result["threads"] = _thread_pools()
-    result["targets"] = verdicts(headline_figures(result))
+    result["targets"] = verdicts(headline_figures(result), headline_pairs(result))
     result["targets_unpaired"] = unpaired_figures(result)
     result["campaign_beside_dask_reference"] = beside_dask_reference(result["campaign"])
     return result
@@ -343,6 +366,21 @@ def headline_figures(result):
         **_campaign_worst(campaign, "overhead_fraction_of_bare_run_paired",
                           "parallel_efficiency_paired"),
     }
+
+
+def headline_pairs(result):
+    """{target: the paired figures (pairs.paired_figures) whose medians its headline figure
+    takes the worst of}, for the targets measured in pairs: the run's rounds against C++
+    (each scenario), and the campaign's pairs (each run length)."""
+    runs = [f for f in (result.get("rtf_ratio_nash_over_cpp_pairs") or {}).values() if f]
+    out = {"run_over_simplest_cpp": runs}
+    if result["campaign"]:
+        by_length = result["campaign"]["by_run_length"].values()
+        out["campaign_overhead_fraction_of_bare_run"] = [c["paired_overhead"]
+                                                         for c in by_length]
+        out["campaign_parallel_efficiency_two_workers"] = [c["paired_parallel_efficiency"]
+                                                           for c in by_length]
+    return out
 
 
 def _campaign_worst(campaign, overhead, efficiency):

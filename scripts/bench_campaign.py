@@ -7,7 +7,7 @@ for a reference task of a run's length (diagrams.studies.campaign_bench, dask_re
 as JSON.
 
     .venv/bin/python scripts/bench_campaign.py [--runs 32] [--duration 4]
-        [--reference-pairs 4] [--out FILE]
+        [--pairs 4] [--reference-pairs 4] [--out FILE]
 """
 
 import argparse
@@ -20,17 +20,24 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=32, help="runs per campaign (>= 2)")
     ap.add_argument("--duration", type=float, default=4.0, help="simulated s per run")
+    ap.add_argument("--pairs", type=int, default=4,
+                    help="pairs of campaigns against bare runs, and of one worker against two "
+                         "(>= 2)")
     ap.add_argument("--reference-pairs", type=int, default=4,
-                    help="pairs of Dask's reference task (plain Python; 0 skips it)")
+                    help="pairs of Dask's reference task (plain Python; 0 skips it, else >= 2)")
     ap.add_argument("--out", default="outputs/bench_campaign.json", help="JSON file")
     args = ap.parse_args()
     if args.runs < 2:
         ap.error(f"--runs: {args.runs} is invalid; give at least 2")
     if not args.duration > 0:
         ap.error(f"--duration: {args.duration} is invalid; give a positive time")
-    if args.reference_pairs < 0:
-        ap.error(f"--reference-pairs: {args.reference_pairs} is invalid; give 0 or more")
-    result = bench_campaign(args.runs, args.duration, reference_pairs=args.reference_pairs)
+    if args.pairs < 2:
+        ap.error(f"--pairs: {args.pairs} is invalid; give at least 2")
+    if args.reference_pairs < 0 or args.reference_pairs == 1:
+        ap.error(f"--reference-pairs: {args.reference_pairs} is invalid; give 0 (none) or "
+                 "at least 2")
+    result = bench_campaign(args.runs, args.duration, reference_pairs=args.reference_pairs,
+                            pairs=args.pairs)
     write_json(result, args.out)
 
 

@@ -6,12 +6,12 @@ the Nash solve against Drake's LQR (also with both cores busy), the contact main
 campaign's overhead and parallel efficiency at runs of 2, 4 and 8 simulated s (the worst
 counts); the reference loops' code is in that module. The targets take each figure with
 the machine's drift taken out (paired); a target measured in pairs also gives each
-figure's range of pairs, how sure a range is to hold its median, and whether the ranges
-settle the verdict ("settled"); the minimums' and brackets' figures are beside them
+figure's median interval, its confidence, and whether the intervals settle the verdict
+("settled"; more pairs, `--campaign-pairs`, narrow the campaign's); the minimums' and brackets' figures are beside them
 ("targets_unpaired").
 
     .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--campaign-runs 16]
-        [--no-contact] [--out FILE]
+        [--campaign-pairs 4] [--no-contact] [--out FILE]
 """
 
 import argparse
@@ -31,6 +31,8 @@ def main():
     ap.add_argument("--twin", default="scenarios/baxter_twin.yaml", help="the twin scenario")
     ap.add_argument("--campaign-runs", type=int, default=16,
                     help="runs of the campaign measured (>= 2; 0 skips it)")
+    ap.add_argument("--campaign-pairs", type=int, default=4,
+                    help="the campaign's pairs at each run length (>= 2)")
     ap.add_argument("--no-contact", action="store_true", help="skip the contact main job")
     ap.add_argument("--out", default="outputs/bench_simulation.json", help="JSON file")
     args = ap.parse_args()
@@ -38,10 +40,13 @@ def main():
         ap.error(f"--repetitions: {args.repetitions} is invalid; give at least 1")
     if args.campaign_runs == 1 or args.campaign_runs < 0:
         ap.error(f"--campaign-runs: {args.campaign_runs} is invalid; give 0 or at least 2")
+    if args.campaign_pairs < 2:
+        ap.error(f"--campaign-pairs: {args.campaign_pairs} is invalid; give at least 2")
     warnings.simplefilter("ignore", IndefiniteWeightWarning)
     result = benchmark(Scenario(), load_scenario(args.twin), args.repetitions,
                        contact=not args.no_contact, campaign_runs=args.campaign_runs,
-                       beside=Scenario(controller=Nash(preset="paper")))
+                       beside=Scenario(controller=Nash(preset="paper")),
+                       campaign_pairs=args.campaign_pairs)
     write_json(result, args.out)
 
 

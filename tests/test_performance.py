@@ -193,36 +193,40 @@ def test_paired_ratios_give_their_median_and_quartiles():
     f = paired_figures([1.2, 0.9, 1.3, 1.0, 1.1])
     assert f == {"median": pytest.approx(1.1), "quartiles": [pytest.approx(1.0),
                                                               pytest.approx(1.2)], "pairs": 5,
-                 "range": [0.9, 1.3], "range_confidence": 1 - 2 / 32,
+                 "median_interval": [0.9, 1.3], "median_interval_confidence": 1 - 2 / 32,
                  "ratios": [1.2, 0.9, 1.3, 1.0, 1.1]}
 
 
-@pytest.mark.parametrize("n", [4, 5, 8])
-def test_a_range_of_pairs_holds_the_median_as_often_as_its_confidence_says(n):
-    """Against sampling: ranges of n draws of a skewed distribution (lognormal, median 1)
-    hold its median in the fraction of trials `range_confidence` gives (40,000 trials:
-    the fraction's standard error is under 0.002)."""
-    from baxter_nash.diagrams.studies.pairs import range_confidence
-    draws = np.random.default_rng(n).lognormal(0.0, 0.8, size=(40_000, n))
-    held = np.mean((draws.min(axis=1) <= 1.0) & (draws.max(axis=1) >= 1.0))
-    assert held == pytest.approx(range_confidence(n), abs=0.01)
+@pytest.mark.parametrize("n, k, confidence", [(4, 1, 0.875), (5, 1, 0.9375),
+                                               (8, 2, 1 - 18 / 256), (12, 3, 1 - 158 / 4096)])
+def test_a_median_interval_holds_the_median_as_often_as_its_confidence_says(n, k, confidence):
+    """By hand, the interval's order statistics (k-th from each end, the narrowest at 0.9 or
+    more, else the range) and their confidence, 1 - 2 P(Binomial(n, 1/2) < k); then
+    against sampling: intervals of n draws of a skewed distribution (lognormal, median 1)
+    hold its median in that fraction of 40,000 trials (standard error under 0.002)."""
+    from baxter_nash.diagrams.studies.pairs import median_interval
+    xs = list(range(n, 0, -1))
+    assert median_interval(xs) == ([k, n + 1 - k], pytest.approx(confidence))
+    draws = np.sort(np.random.default_rng(n).lognormal(0.0, 0.8, size=(40_000, n)), axis=1)
+    held = np.mean((draws[:, k - 1] <= 1.0) & (draws[:, n - k] >= 1.0))
+    assert held == pytest.approx(confidence, abs=0.01)
 
 
-def _pairs(*ranges):
-    """Paired figures with these ranges, each median at its range's middle."""
-    return [{"median": (lo + hi) / 2, "range": [lo, hi], "range_confidence": 0.875}
-            for lo, hi in ranges]
+def _pairs(*intervals):
+    """Paired figures with these median intervals, each median at its interval's middle."""
+    return [{"median": (lo + hi) / 2, "median_interval": [lo, hi],
+             "median_interval_confidence": 0.875} for lo, hi in intervals]
 
 
-def test_a_verdict_is_settled_only_where_the_pairs_ranges_lie_on_one_side_of_its_bound():
+def test_a_verdict_is_settled_only_where_the_median_intervals_lie_on_one_side_of_its_bound():
     """By hand, for the overhead's at most 0.1 and the efficiency's at least 0.9: a
-    target that holds is settled when every run length's range lies within the bound;
-    one that misses, when some length's whole range lies beyond it; a target not
-    measured in pairs has no such verdict."""
+    target that holds is settled when every run length's median interval lies within the
+    bound; one that misses, when some length's whole interval lies beyond it; a target
+    not measured in pairs has no such verdict."""
     from baxter_nash.diagrams.studies.performance import verdicts
     overhead, efficiency = ("campaign_overhead_fraction_of_bare_run",
                             "campaign_parallel_efficiency_two_workers")
-    cases = [  # (overhead's ranges, efficiency's ranges, (holds, settled) of each)
+    cases = [  # (overhead's intervals, efficiency's intervals, (holds, settled) of each)
         (((0.02, 0.08), (0.05, 0.09)), ((0.91, 0.99), (0.92, 0.95)), (True, True), (True, True)),
         (((0.02, 0.08), (0.05, 0.12)), ((0.85, 0.99), (0.92, 0.95)), (True, False), (True, False)),
         (((0.11, 0.2), (0.05, 0.09)), ((0.8, 0.89), (0.92, 0.95)), (False, True), (False, True)),
@@ -236,10 +240,11 @@ def test_a_verdict_is_settled_only_where_the_pairs_ranges_lie_on_one_side_of_its
         v = verdicts(figures, pairs)
         assert (v[overhead]["holds"], v[overhead]["settled"]) == o_verdict, o
         assert (v[efficiency]["holds"], v[efficiency]["settled"]) == e_verdict, e
-        assert v[overhead]["ranges"] == [list(r) for r in o]
+        assert v[overhead]["median_intervals"] == [list(r) for r in o]
+        assert v[overhead]["confidence"] == 0.875
     assert verdicts({"nash_solve_over_lqr": 2.0})["nash_solve_over_lqr"] == {
-        "measured": 2.0, "target": "at most 5", "holds": True, "ranges": None,
-        "range_confidence": None, "settled": None}
+        "measured": 2.0, "target": "at most 5", "holds": True,
+        "median_intervals": None, "confidence": None, "settled": None}
 
 
 def test_a_runs_own_time_lies_inside_its_campaigns(tmp_path):
@@ -403,3 +408,24 @@ def test_the_dask_reference_gives_an_efficiency():
     from baxter_nash.diagrams.studies.dask_reference import iterations_for, reference_efficiency
     f = reference_efficiency(iterations_for(0.04), 50, tasks=16, pairs=2)
     assert 0.6 < f["quartiles"][0] <= f["quartiles"][1] < 1.3
+
+
+@pytest.mark.parametrize("script, args, message", [
+    ("bench_campaign.py", ["--pairs", "1"], "--pairs: 1 is invalid; give at least 2"),
+    ("bench_campaign.py", ["--reference-pairs", "1"],
+     "--reference-pairs: 1 is invalid; give 0 (none) or at least 2"),
+    ("bench_simulation.py", ["--campaign-pairs", "1"],
+     "--campaign-pairs: 1 is invalid; give at least 2")])
+def test_the_benchmarks_refuse_too_few_pairs_in_one_line_before_any_work(
+        script, args, message, tmp_path):
+    """One pair has no quartiles: once, --reference-pairs 1 failed only after the whole
+    benchmark had run."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "bench.json"
+    done = subprocess.run([sys.executable, str(root / "scripts" / script), *args,
+                           "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stderr.strip().splitlines()[-1].endswith(message)
+    assert not out.exists()

@@ -163,7 +163,7 @@ def paired_two_at_once_over_alone(plan, passes=1):
     return paired_figures(ratios)
 
 
-def bench_campaign(runs=32, duration=4.0, rounds=5, reference_pairs=4):
+def bench_campaign(runs=32, duration=4.0, rounds=5, reference_pairs=4, pairs=4):
     """A campaign of `runs` runs on one and on two local workers against the same runs
     as bare `simulate` calls in this process. This machine's speed drifts by up to 2x
     within minutes, so each campaign is bracketed by bare runs, just before and just
@@ -175,11 +175,11 @@ def bench_campaign(runs=32, duration=4.0, rounds=5, reference_pairs=4):
     speed at that moment); the figures are the medians over `rounds` rounds. After each
     round, the machine's own scaling (`machine_parallel_efficiency`) on the same runs,
     in two processes that are not the campaign's. After the rounds, the same figures
-    with the drift taken out, from pairs (`drift_free`), and Dask's own cost for a
-    reference task of the bare run's length (`dask_reference`, `reference_pairs` pairs;
-    0 skips it)."""
+    with the drift taken out, from `pairs` pairs each of campaigns against bare runs and
+    of one worker against two (`drift_free`), and Dask's own cost for a reference task of
+    the bare run's length (`dask_reference`, `reference_pairs` pairs; 0 skips it)."""
     from baxter_nash.diagrams.scenario import dump_scenario
-    out = {"runs": runs, "duration_s": duration, "rounds": rounds}
+    out = {"runs": runs, "duration_s": duration, "rounds": rounds, "pairs": pairs}
     with tempfile.TemporaryDirectory() as tmp:
         plan = _plan(runs, duration, tmp)
         _simulate(plan.runs()[0].scenario)             # warm: imports, plan, caches
@@ -188,8 +188,8 @@ def bench_campaign(runs=32, duration=4.0, rounds=5, reference_pairs=4):
             rows, starts = _rounds(plan, rounds, tmp, pool, texts)
         inside = paired_in_run_over_bare_run(plan)
         cores = paired_two_at_once_over_alone(plan)
-        overhead = paired_overhead(plan, tmp)
-        efficiency = paired_parallel_efficiency(plan, tmp)
+        overhead = paired_overhead(plan, tmp, pairs)
+        efficiency = paired_parallel_efficiency(plan, tmp, pairs)
     out["by_round"] = rows
     for key in rows[0]:
         out[key] = statistics.median(row[key] for row in rows)

@@ -7,6 +7,7 @@ Python work of the same length (dask_reference). The cluster-level pairs
 (`paired_overhead_on_one_worker`, `paired_efficiency_on_two_workers`) start the local
 cluster and hold a campaign to one or both of its workers for both kinds."""
 
+import math
 import statistics
 import time
 
@@ -26,32 +27,45 @@ def abba(p, a, b):
     return (a, b, b, a) if p % 2 == 0 else (b, a, a, b)
 
 
+CONFIDENCE = 0.9    # the median intervals' least confidence, where the pairs allow it
+
+
 def paired_figures(ratios):
-    """The median of paired ratios, its quartiles, the number of pairs, the pairs' range
-    and how sure that range is to hold the median of the distribution the pairs are drawn
-    from (`range_confidence`), and the ratios themselves."""
+    """The median of paired ratios, its quartiles, the number of pairs, the ratios, and
+    an interval that holds the median of what the pairs sample (`median_interval`)."""
     q1, median, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
+    interval, confidence = median_interval(ratios)
     return {"median": median, "quartiles": [q1, q3], "pairs": len(ratios),
-            "range": [min(ratios), max(ratios)],
-            "range_confidence": range_confidence(len(ratios)), "ratios": list(ratios)}
+            "median_interval": interval, "median_interval_confidence": confidence,
+            "ratios": list(ratios)}
 
 
-def range_confidence(n):
-    """The probability that n independent draws of a continuous distribution have its
-    median between their smallest and largest: all n fall on one side of it with
-    probability 2 (1/2)^n, whatever the distribution (0.875 for 4 pairs, 0.9375 for 5)."""
-    return 1.0 - 2.0 * 0.5 ** n
+def median_interval(ratios, level=CONFIDENCE):
+    """([k-th smallest, k-th largest ratio], its confidence): the narrowest such interval
+    whose confidence (`interval_confidence`) is at least `level`, or the ratios' whole
+    range (k = 1) where none is; distribution-free, for independent pairs."""
+    xs, n, k = sorted(ratios), len(ratios), 1
+    while 2 * (k + 1) <= n + 1 and interval_confidence(n, k + 1) >= level:
+        k += 1
+    return [xs[k - 1], xs[n - k]], interval_confidence(n, k)
+
+
+def interval_confidence(n, k):
+    """The probability that the k-th smallest and k-th largest of n independent draws of a
+    continuous distribution hold its median between them: fewer than k of the n fall
+    below it, or fewer than k above, with probability 2 P(Binomial(n, 1/2) < k) each way,
+    whatever the distribution (0.875 for k = 1 of 4, 0.93 for k = 2 of 8)."""
+    return 1.0 - 2.0 * sum(math.comb(n, i) for i in range(k)) / 2.0 ** n
 
 
 def settled(holds, kind, bound, figures):
-    """Whether pairs settle a target's verdict: for a target that holds, every
-    figure's pairs' range lies on the bound's good side; for one that misses, some
-    figure's whole range lies beyond it (`paired_figures`; kind "at least" or "at most").
-    Each range holds its median with its `range_confidence`."""
+    """Whether pairs settle a target's verdict: for a target that holds, every figure's
+    median interval lies on the bound's good side; for one that misses, some figure's
+    whole interval lies beyond it (`paired_figures`; kind "at least" or "at most")."""
     beyond = (lambda lo, hi: hi < bound) if kind == "at least" else (lambda lo, hi: lo > bound)
     within = (lambda lo, hi: lo >= bound) if kind == "at least" else (lambda lo, hi: hi <= bound)
     test = within if holds else beyond
-    found = [test(*f["range"]) for f in figures]
+    found = [test(*f["median_interval"]) for f in figures]
     return all(found) if holds else any(found)
 
 

@@ -272,8 +272,8 @@ TARGETS = {   # issue 25: (figure, at least or at most, bound)
 def verdicts(figures, pairs=None):
     """Each target's measured figure, its bound and whether it holds. Where the figure is
     the worst median of pairs (`pairs`: {target: [paired_figures of each]}, from
-    `headline_pairs`), also each figure's range of pairs (in that order), the least
-    confidence of the ranges, and whether the pairs settle the verdict (pairs.settled);
+    `headline_pairs`), also each figure's median interval (in that order), the least
+    confidence of the intervals, and whether they settle the verdict (pairs.settled);
     else these are None."""
     out = {}
     for name, (kind, bound) in TARGETS.items():
@@ -287,20 +287,21 @@ def verdicts(figures, pairs=None):
 
 def _settled(holds, kind, bound, figures):
     if holds is None or not figures:
-        return {"ranges": None, "range_confidence": None, "settled": None}
-    return {"ranges": [f["range"] for f in figures],
-            "range_confidence": min(f["range_confidence"] for f in figures),
+        return {"median_intervals": None, "confidence": None, "settled": None}
+    return {"median_intervals": [f["median_interval"] for f in figures],
+            "confidence": min(f["median_interval_confidence"] for f in figures),
             "settled": settled(holds, kind, bound, figures)}
 
 
 def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, contact=True,
-              campaign_runs=16, beside=None):
+              campaign_runs=16, beside=None, campaign_pairs=4):
     """Every figure of scripts/bench_simulation.py as one dictionary (see README,
     "Performance"): interleaved loop timings and their ratios, the controller step, the
     build and start-up times, the Nash solve against Drake's LQR (also under load), the
     contact main job, a campaign's overhead and parallel efficiency, and the targets.
     beside: a second ideal scenario, its run against its C++ loop (the run's ratio
-    beside the point of the target)."""
+    beside the point of the target). campaign_pairs: the campaign's pairs at each run length
+    (campaign_bench.bench_campaign)."""
     timings, loops, walls = loop_timings(ideal, twin, repetitions, beside)
     ratio = lambda a, b: timings[b]["min_s"] / timings[a]["min_s"]
     ratios = {"ideal_run": ratio("ideal_nash_run", "ideal_cpp_logged"),
@@ -332,7 +333,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
         "campaign": None,
     }
     if campaign_runs:
-        result["campaign"] = campaign_beside(campaign_runs)
+        result["campaign"] = campaign_beside(campaign_runs, pairs=campaign_pairs)
     result["threads"] = _thread_pools()
     result["targets"] = verdicts(headline_figures(result), headline_pairs(result))
     result["targets_unpaired"] = unpaired_figures(result)
@@ -343,12 +344,13 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
 CAMPAIGN_RUN_LENGTHS_S = (2.0, 4.0, 8.0)   # simulated s a run: the point and either side
 
 
-def campaign_beside(runs, lengths=CAMPAIGN_RUN_LENGTHS_S):
+def campaign_beside(runs, lengths=CAMPAIGN_RUN_LENGTHS_S, pairs=4):
     """The campaign benchmark (campaign_bench.bench_campaign) at each run length, so that
     a target is held across run lengths and not at one: the headline figures are the
     worst over them."""
     from baxter_nash.diagrams.studies.campaign_bench import bench_campaign
-    return {"by_run_length": {f"{d:g} s": bench_campaign(runs, d) for d in lengths}}
+    return {"by_run_length": {f"{d:g} s": bench_campaign(runs, d, pairs=pairs)
+                              for d in lengths}}
 
 
 def headline_figures(result):

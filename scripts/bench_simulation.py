@@ -7,8 +7,8 @@ campaign's overhead and parallel efficiency at runs of 2, 4 and 8 simulated s (t
 counts); the reference loops' code is in that module. The targets take each figure with
 the machine's drift taken out (paired); a target measured in pairs also gives each
 figure's median interval, its confidence, and whether the intervals settle the verdict
-("settled"; more pairs, `--campaign-pairs`, narrow the campaign's); the minimums' and brackets' figures are beside them
-("targets_unpaired").
+("settled"; more pairs, `--campaign-pairs`, narrow the campaign's); the minimums' and
+brackets' figures are beside them ("targets_unpaired").
 
     .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--campaign-runs 16]
         [--campaign-pairs 4] [--no-contact] [--out FILE]

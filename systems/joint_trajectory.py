@@ -80,9 +80,28 @@ class SmoothJointTrajectory:
         return W[:, i] + dq * s, dq * sd, dq * sdd
 
     def sample(self, times):
-        Q, V, A = (np.empty((len(times), self.n)) for _ in range(3))
-        for k, t in enumerate(times):
-            Q[k], V[k], A[k] = self.eval(t)
+        """(Q, V, A), each (len(times), n): `eval` at every time, at once (the same
+        arithmetic in the same order, so the same numbers to the bit)."""
+        t = np.asarray(times, dtype=float).reshape(-1)
+        W, ts = self.waypoints, self.times
+        Q = np.empty((len(t), self.n))
+        V, A = np.zeros_like(Q), np.zeros_like(Q)
+        if len(ts) == 1:
+            Q[:] = W[:, 0]
+            return Q, V, A
+        before, after = t <= ts[0], t >= ts[-1]
+        Q[before], Q[after] = W[:, 0], W[:, -1]
+        inside = ~(before | after)
+        t = t[inside]
+        i = np.searchsorted(ts, t, side="right") - 1
+        d = ts[i + 1] - ts[i]
+        x = ((t - ts[i]) / d)[:, None]
+        d = d[:, None]
+        dq = (W[:, i + 1] - W[:, i]).T
+        s = x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
+        sd = x * x * (30.0 + x * (-60.0 + 30.0 * x)) / d
+        sdd = x * (60.0 + x * (-180.0 + 120.0 * x)) / (d * d)
+        Q[inside], V[inside], A[inside] = W[:, i].T + dq * s, dq * sd, dq * sdd
         return Q, V, A
 
     def segment_coefficients(self, i):

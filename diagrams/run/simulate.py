@@ -297,9 +297,9 @@ def run_loop(loop: ClosedLoop, progress=None):
     t, data = _logged(loop, sim.get_context(), None if status.ok else status.time_s)
     n = loop.n
     state = data.pop("state")
-    desired = np.array([np.concatenate(loop.trajectory.eval(tk)[:2]) for tk in t])
+    q_des, v_des, _ = loop.trajectory.sample(t)
     result = SimulationResult(scenario=loop.scenario, t=t, q=state[:, :n], v=state[:, n:],
-                              q_des=desired[:, :n], v_des=desired[:, n:], series=data,
+                              q_des=q_des, v_des=v_des, series=data,
                               status=status, wall_time_s=wall, loop=loop)
     setup = loop.controller.setup
     if setup is not None and len(t) >= 3:

@@ -21,7 +21,8 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from baxter_nash.diagrams.arm import ARMS, Arm, ArmDeviation, Baxter
 from baxter_nash.diagrams.config.validators import check_integer, check_number
-from baxter_nash.diagrams.config.yaml_schema import ConfigError, dump_typed, load_typed, read_text
+from baxter_nash.diagrams.config.yaml_schema import (ConfigError, dump_typed, load_data,
+                                                    load_typed, read_text)
 from baxter_nash.diagrams.controllers import CONTROLLERS, Controller, Nash
 from baxter_nash.diagrams.hardware import Hardware
 from baxter_nash.diagrams.hardware.interface import RobotInterface
@@ -146,11 +147,10 @@ class Scenario:
     def as_dict(self):
         """The scenario as plain data (what metrics.json records); a controller or world
         from outside the package is recorded by its tag and fields."""
-        from pydrake.common.yaml import yaml_load
         outside = _outside_slots(self)
         defaults = {"controller": Nash(), "world": Welded()}
         inside = dataclasses.replace(self, **{k: defaults[k] for k in outside})
-        d = yaml_load(data=dump_typed(inside))
+        d = load_data(dump_typed(inside))
         for k, v in outside.items():
             d[k] = {"_tag": f"!{type(v).__name__}",
                     **(dataclasses.asdict(v) if dataclasses.is_dataclass(v) else {})}

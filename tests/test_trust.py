@@ -492,6 +492,36 @@ def test_saved_yaml_keeps_every_tag():
     assert "!Uniform" in campaign and "!NashIntegral" in campaign
 
 
+def test_a_runs_scenario_record_is_what_drakes_yaml_load_reads(tmp_path):
+    """metrics.json's `config` (Scenario.as_dict) parses the scenario's YAML with libyaml
+    (yaml_schema.load_data); Drake's yaml_load(data=...) is the reference: the same data,
+    tags as `_tag`, for every controller in either world, on the twin, for each scenario
+    file, and with a private root key (an anchor) dropped."""
+    import dataclasses
+    from pydrake.common.yaml import yaml_load
+    from baxter_nash.diagrams.config.yaml_schema import dump_typed, load_data
+    from baxter_nash.diagrams.controllers import CONTROLLERS
+    from baxter_nash.diagrams.scenario import Scenario, load_scenario
+    from baxter_nash.diagrams.world import WORLDS
+    twin = load_scenario(SCENARIOS / "baxter_twin.yaml")
+    scenarios = [dataclasses.replace(base, controller=c(), world=w())
+                 for base in (Scenario(), twin) for c in CONTROLLERS for w in WORLDS]
+    scenarios += [load_scenario(SCENARIOS / f) for f in ("pick_and_place.yaml",
+                                                          "paper_experiment_twin.yaml")]
+    for scenario in scenarios:
+        text = dump_typed(scenario)
+        assert load_data(text) == yaml_load(data=text) == scenario.as_dict()
+    text = "_speed: &v 0.5\nduration: *v\ncontroller: !Nash {preset: paper}\n"
+    assert load_data(text) == yaml_load(data=text) == {
+        "duration": 0.5, "controller": {"_tag": "!Nash", "preset": "paper"}}
+
+
+def test_the_recorded_versions_are_read_once_and_handed_out_apart():
+    from baxter_nash.diagrams.run.metrics import versions
+    a, b = versions(), versions()
+    assert a == b and a is not b and a["drake"] and a["numpy"] == np.__version__
+
+
 def test_schema_lists_every_field(capsys):
     import dataclasses
     from baxter_nash.diagrams.scenario import Scenario, load_scenario_text

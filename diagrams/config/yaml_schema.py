@@ -219,6 +219,31 @@ _FAST_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _FAST_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
+class _FastTaggedLoader(_FAST_LOADER):
+    """Drake's yaml_load_data on libyaml's parser: a tagged mapping is a dict with its tag
+    under `_tag`."""
+
+
+def _tagged_mapping(loader, tag, node):
+    result = loader.construct_mapping(node)
+    result["_tag"] = tag
+    return result
+
+
+_FastTaggedLoader.add_multi_constructor("", _tagged_mapping)
+
+
+def load_data(text):
+    """The plain data of YAML text that this package wrote (dump_typed), as Drake's
+    yaml_load(data=...) gives it (each tag under `_tag`, the root's keys that begin with
+    _ dropped), parsed by libyaml: a run records its scenario so, and Drake's pure-Python
+    parser took 8 % of a 2 s run."""
+    data = yaml.load(text, Loader=_FastTaggedLoader)
+    if isinstance(data, dict):
+        data = {k: v for k, v in data.items() if not str(k).startswith("_")}
+    return data
+
+
 def dump_typed(config):
     """The config as YAML (Drake's yaml_dump_typed), every choice tagged."""
     from pydrake.common.yaml import yaml_dump_typed

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
 
 import numpy as np
@@ -12,7 +13,15 @@ from baxter_nash.analysis.alpha_choice import SETTLE_TIME_S
 
 SCHEMA = "baxter-nash/metrics/2"
 
+
 def versions():
+    """The installed versions of the package and what it runs on (a new dict each call)."""
+    return dict(_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _versions():
+    """Read once a process: reading the distributions' metadata took 9 % of a 2 s run."""
     def version(name):
         try:
             return importlib.metadata.version(name)

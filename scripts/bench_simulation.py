@@ -8,7 +8,8 @@ counts); the reference loops' code is in that module. The targets take each figu
 the machine's drift taken out (paired); a target measured in pairs also gives each
 figure's median interval, its confidence, and whether the intervals settle the verdict
 ("settled"; more pairs, `--campaign-pairs`, narrow the campaign's); the minimums' and
-brackets' figures are beside them ("targets_unpaired").
+brackets' figures are beside them ("targets_unpaired"). It prints the JSON, then a line a
+target.
 
     .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--campaign-runs 16]
         [--campaign-pairs 4] [--no-contact] [--out FILE]
@@ -21,7 +22,7 @@ from baxter_nash.analysis import IndefiniteWeightWarning
 from baxter_nash.diagrams import load_scenario
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.outputs import write_json
-from baxter_nash.diagrams.studies.performance import benchmark
+from baxter_nash.diagrams.studies.performance import benchmark, verdict_lines
 from baxter_nash.diagrams.scenario import Scenario
 
 
@@ -48,6 +49,7 @@ def main():
                        beside=Scenario(controller=Nash(preset="paper")),
                        campaign_pairs=args.campaign_pairs)
     write_json(result, args.out)
+    print("\n".join(verdict_lines(result["targets"])))
 
 
 if __name__ == "__main__":

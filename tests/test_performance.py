@@ -222,8 +222,8 @@ def test_a_verdict_is_settled_only_where_the_median_intervals_lie_on_one_side_of
     """By hand, for the overhead's at most 0.1 and the efficiency's at least 0.9: a
     target that holds is settled when every run length's median interval lies within the
     bound; one that misses, when some length's whole interval lies beyond it; a target
-    not measured in pairs has no such verdict."""
-    from baxter_nash.diagrams.studies.performance import verdicts
+    not measured in pairs has no such verdict. The benchmark's summary says each in a line."""
+    from baxter_nash.diagrams.studies.performance import verdict_lines, verdicts
     overhead, efficiency = ("campaign_overhead_fraction_of_bare_run",
                             "campaign_parallel_efficiency_two_workers")
     cases = [  # (overhead's intervals, efficiency's intervals, (holds, settled) of each)
@@ -242,6 +242,13 @@ def test_a_verdict_is_settled_only_where_the_median_intervals_lie_on_one_side_of
         assert (v[efficiency]["holds"], v[efficiency]["settled"]) == e_verdict, e
         assert v[overhead]["median_intervals"] == [list(r) for r in o]
         assert v[overhead]["confidence"] == 0.875
+    lines = verdict_lines(verdicts(figures, pairs))
+    assert "campaign_overhead_fraction_of_bare_run: 0.14 (at most 0.1): misses, not settled by "\
+        "its pairs (confidence 0.875)" in lines
+    assert "campaign_parallel_efficiency_two_workers: 0.875 (at least 0.9): misses, not " \
+        "settled by its pairs (confidence 0.875)" in lines
+    assert "nash_solve_over_lqr: 2 (at most 5): holds" in lines
+    assert "contact_main_job_real_time_factor: not measured (at least 4)" in lines
     assert verdicts({"nash_solve_over_lqr": 2.0})["nash_solve_over_lqr"] == {
         "measured": 2.0, "target": "at most 5", "holds": True,
         "median_intervals": None, "confidence": None, "settled": None}

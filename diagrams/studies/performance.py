@@ -285,6 +285,22 @@ def verdicts(figures, pairs=None):
     return out
 
 
+def verdict_lines(targets):
+    """One line a target (`verdicts`): its figure, its bound, whether it holds and, where it
+    is measured in pairs, whether they settle that."""
+    lines = []
+    for name, v in targets.items():
+        if v["measured"] is None:
+            lines.append(f"{name}: not measured ({v['target']})")
+            continue
+        verdict = "holds" if v["holds"] else "misses"
+        if v["settled"] is not None:
+            verdict += (", settled" if v["settled"] else ", not settled") + \
+                f" by its pairs (confidence {v['confidence']:.3g})"
+        lines.append(f"{name}: {v['measured']:.4g} ({v['target']}): {verdict}")
+    return lines
+
+
 def _settled(holds, kind, bound, figures):
     if holds is None or not figures:
         return {"median_intervals": None, "confidence": None, "settled": None}

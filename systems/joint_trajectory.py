@@ -7,6 +7,16 @@ from pydrake.polynomial import Polynomial
 from pydrake.trajectories import PiecewisePolynomial
 
 
+def _rest_to_rest(q_a, dq, x, d):
+    """(q, v, vdot) of the quintic from q_a by dq over d at x = (t - t_a) / d: q_a + dq
+    sigma(x) and its time derivatives (the class's docstring); for one time or, broadcast,
+    for many (rows)."""
+    s = x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
+    sd = x * x * (30.0 + x * (-60.0 + 30.0 * x)) / d
+    sdd = x * (60.0 + x * (-180.0 + 120.0 * x)) / (d * d)
+    return q_a + dq * s, dq * sd, dq * sdd
+
+
 class SmoothJointTrajectory:
     """Rest-to-rest quintic segments through joint waypoints: C2, at rest at every knot.
 
@@ -72,12 +82,7 @@ class SmoothJointTrajectory:
             return W[:, -1].copy(), z, z.copy()
         i = int(np.searchsorted(ts, t, side="right")) - 1
         d = ts[i + 1] - ts[i]
-        x = (t - ts[i]) / d
-        dq = W[:, i + 1] - W[:, i]
-        s = x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
-        sd = x * x * (30.0 + x * (-60.0 + 30.0 * x)) / d
-        sdd = x * (60.0 + x * (-180.0 + 120.0 * x)) / (d * d)
-        return W[:, i] + dq * s, dq * sd, dq * sdd
+        return _rest_to_rest(W[:, i], W[:, i + 1] - W[:, i], (t - ts[i]) / d, d)
 
     def sample(self, times):
         """(Q, V, A), each (len(times), n): `eval` at every time, at once (the same
@@ -95,13 +100,8 @@ class SmoothJointTrajectory:
         t = t[inside]
         i = np.searchsorted(ts, t, side="right") - 1
         d = ts[i + 1] - ts[i]
-        x = ((t - ts[i]) / d)[:, None]
-        d = d[:, None]
-        dq = (W[:, i + 1] - W[:, i]).T
-        s = x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
-        sd = x * x * (30.0 + x * (-60.0 + 30.0 * x)) / d
-        sdd = x * (60.0 + x * (-180.0 + 120.0 * x)) / (d * d)
-        Q[inside], V[inside], A[inside] = W[:, i].T + dq * s, dq * sd, dq * sdd
+        Q[inside], V[inside], A[inside] = _rest_to_rest(
+            W[:, i].T, (W[:, i + 1] - W[:, i]).T, ((t - ts[i]) / d)[:, None], d[:, None])
         return Q, V, A
 
     def segment_coefficients(self, i):

@@ -108,16 +108,20 @@ def test_desired_trajectory_is_the_quintics_and_their_derivatives():
 
 def test_a_trajectory_sampled_at_once_is_its_pointwise_values_to_the_bit():
     """`sample` (every time at once, which check_trajectory and the run's desired series
-    use) against `eval` time by time: before the start, at and between the knots, after
-    the end; and a one-posture trajectory. Closed form midway: q_a + dq / 2 and
-    1.875 dq / d."""
+    use) against `eval` time by time, to the bit: before the start, at and between the
+    knots, after the end; and a one-posture trajectory. Both against Drake's
+    PiecewisePolynomial of the same segments' coefficients, differentiated by Drake, and
+    the closed form midway: q_a + dq / 2 and 1.875 dq / d."""
     W = np.array([models.ARM.home, models.ARM.home + 0.3, models.ARM.home - 0.1]).T
     traj = SmoothJointTrajectory([0.5, 4.0, 6.5], W)
     times = [-1.0, 0.5, 0.5001, 1.3, 2.25, 3.999, 4.0, 5.2, 6.4999, 6.5, 9.0]
     Q, V, A = traj.sample(times)
+    drake = traj.to_piecewise_polynomial()
     for k, t in enumerate(times):
         for got, want in zip((Q[k], V[k], A[k]), traj.eval(t)):
             assert np.array_equal(got, want), t
+        np.testing.assert_allclose(np.concatenate([Q[k], V[k], A[k]]),
+                                   drake.value(t).ravel(), atol=1e-12)
     np.testing.assert_allclose(Q[4], models.ARM.home + 0.15, atol=1e-15)
     np.testing.assert_allclose(V[4], np.full(7, 1.875 * 0.3 / 3.5), atol=1e-15)
     still = SmoothJointTrajectory.constant(models.ARM.home)

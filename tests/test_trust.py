@@ -516,9 +516,16 @@ def test_a_runs_scenario_record_is_what_drakes_yaml_load_reads(tmp_path):
         "duration": 0.5, "controller": {"_tag": "!Nash", "preset": "paper"}}
 
 
-def test_the_recorded_versions_are_read_once_and_handed_out_apart():
+def test_the_recorded_versions_are_read_once_and_handed_out_apart(monkeypatch):
+    """After the first call the distributions' metadata is not read again (a reading
+    would raise here), and each call hands out its own dict."""
+    import importlib.metadata
     from baxter_nash.diagrams.run.metrics import versions
-    a, b = versions(), versions()
+    a = versions()
+    def unread(name):
+        raise AssertionError(f"read {name} again")
+    monkeypatch.setattr(importlib.metadata, "version", unread)
+    b = versions()
     assert a == b and a is not b and a["drake"] and a["numpy"] == np.__version__
 
 

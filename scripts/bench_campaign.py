@@ -13,6 +13,7 @@ as JSON.
 import argparse
 
 from baxter_nash.diagrams.studies.campaign_bench import bench_campaign
+from baxter_nash.diagrams.studies.pairs import require_pairs
 from baxter_nash.diagrams.run.outputs import write_json
 
 
@@ -31,11 +32,11 @@ def main():
         ap.error(f"--runs: {args.runs} is invalid; give at least 2")
     if not args.duration > 0:
         ap.error(f"--duration: {args.duration} is invalid; give a positive time")
-    if args.pairs < 2:
-        ap.error(f"--pairs: {args.pairs} is invalid; give at least 2")
-    if args.reference_pairs < 0 or args.reference_pairs == 1:
-        ap.error(f"--reference-pairs: {args.reference_pairs} is invalid; give 0 (none) or "
-                 "at least 2")
+    try:
+        require_pairs("--pairs", args.pairs)
+        require_pairs("--reference-pairs", args.reference_pairs, none=True)
+    except ValueError as bad:
+        ap.error(str(bad))
     result = bench_campaign(args.runs, args.duration, reference_pairs=args.reference_pairs,
                             pairs=args.pairs)
     write_json(result, args.out)

@@ -23,6 +23,7 @@ from baxter_nash.diagrams import load_scenario
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.outputs import write_json
 from baxter_nash.diagrams.studies.performance import benchmark, verdict_lines
+from baxter_nash.diagrams.studies.pairs import require_pairs
 from baxter_nash.diagrams.scenario import Scenario
 
 
@@ -41,8 +42,10 @@ def main():
         ap.error(f"--repetitions: {args.repetitions} is invalid; give at least 1")
     if args.campaign_runs == 1 or args.campaign_runs < 0:
         ap.error(f"--campaign-runs: {args.campaign_runs} is invalid; give 0 or at least 2")
-    if args.campaign_pairs < 2:
-        ap.error(f"--campaign-pairs: {args.campaign_pairs} is invalid; give at least 2")
+    try:
+        require_pairs("--campaign-pairs", args.campaign_pairs)
+    except ValueError as bad:
+        ap.error(str(bad))
     warnings.simplefilter("ignore", IndefiniteWeightWarning)
     result = benchmark(Scenario(), load_scenario(args.twin), args.repetitions,
                        contact=not args.no_contact, campaign_runs=args.campaign_runs,

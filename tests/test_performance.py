@@ -436,3 +436,23 @@ def test_the_benchmarks_refuse_too_few_pairs_in_one_line_before_any_work(
                            "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and done.stderr.strip().splitlines()[-1].endswith(message)
     assert not out.exists()
+
+
+
+@pytest.mark.parametrize("name, kwargs, message", [
+    ("bench_campaign", {"pairs": 1}, "pairs: 1 is invalid; give at least 2"),
+    ("bench_campaign", {"reference_pairs": 1}, "reference_pairs: 1 is invalid; give 0 (none)"),
+    ("bench_campaign", {"runs": 1}, "runs: 1 is invalid; give at least 2"),
+    ("benchmark", {"ideal": None, "twin": None, "campaign_pairs": 1},
+     "campaign_pairs: 1 is invalid; give at least 2"),
+    ("paired_figures", {"ratios": [1.1]}, "ratios (pairs): 1 is invalid")])
+def test_the_benchmark_functions_refuse_too_few_pairs_before_any_work(name, kwargs, message):
+    """A library caller gets the scripts' one line too, naming the keyword, before any
+    run (`None` scenarios would fail at once if any work began), where one pair once
+    reached `statistics.quantiles` only after the whole benchmark."""
+    from baxter_nash.diagrams.studies import campaign_bench, pairs, performance
+    call = {"bench_campaign": campaign_bench.bench_campaign,
+            "benchmark": performance.benchmark, "paired_figures": pairs.paired_figures}[name]
+    with pytest.raises(ValueError) as bad:
+        call(**kwargs)
+    assert str(bad.value).startswith(message)

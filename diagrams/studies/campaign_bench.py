@@ -20,7 +20,8 @@ from baxter_nash.diagrams.campaign.plan import load_campaign
 from baxter_nash.diagrams.campaign.run import dask_client, run_campaign, task_arguments
 from baxter_nash.diagrams.studies.dask_reference import dask_reference
 from baxter_nash.diagrams.studies.pairs import (in_turn, paired_efficiency_on_two_workers,
-                                              paired_figures, paired_overhead_on_one_worker)
+                                              paired_figures, paired_overhead_on_one_worker,
+                                              require_pairs)
 
 CAMPAIGN = """\
 base:
@@ -178,6 +179,7 @@ def bench_campaign(runs=32, duration=4.0, rounds=5, reference_pairs=4, pairs=4):
     with the drift taken out, from `pairs` pairs each of campaigns against bare runs and
     of one worker against two (`drift_free`), and Dask's own cost for a reference task of
     the bare run's length (`dask_reference`, `reference_pairs` pairs; 0 skips it)."""
+    _require_arguments(runs, duration, pairs, reference_pairs)
     from baxter_nash.diagrams.scenario import dump_scenario
     out = {"runs": runs, "duration_s": duration, "rounds": rounds, "pairs": pairs}
     with tempfile.TemporaryDirectory() as tmp:
@@ -264,6 +266,16 @@ def paired_parallel_efficiency(plan, tmp, pairs=4):
     return paired_efficiency_on_two_workers(
         lambda client, name: run_campaign(plan, Path(tmp) / f"pair{name}", client=client),
         pairs)
+
+
+def _require_arguments(runs, duration, pairs, reference_pairs):
+    """bench_campaign's arguments, each refused in one line before any work starts."""
+    if runs < 2:
+        raise ValueError(f"runs: {runs} is invalid; give at least 2 (two workers)")
+    if not duration > 0:
+        raise ValueError(f"duration: {duration} is invalid; give a positive time")
+    require_pairs("pairs", pairs)
+    require_pairs("reference_pairs", reference_pairs, none=True)
 
 
 def _rounds(plan, rounds, tmp, pool, texts):

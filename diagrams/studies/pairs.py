@@ -30,9 +30,21 @@ def abba(p, a, b):
 CONFIDENCE = 0.9    # the median intervals' least confidence, where the pairs allow it
 
 
+def require_pairs(name, n, none=False):
+    """Refuse, in one line that names the parameter `name`, a count of pairs no figure can
+    come from: fewer than two (a median interval needs two pairs), where `none` lets 0
+    skip the pairs instead. Called before any work starts, by the benchmarks and their
+    scripts alike."""
+    if n >= 2 or (none and n == 0):
+        return
+    fix = "give 0 (none) or at least 2" if none else "give at least 2"
+    raise ValueError(f"{name}: {n} is invalid; {fix}")
+
+
 def paired_figures(ratios):
     """The median of paired ratios, its quartiles, the number of pairs, the ratios, and
     an interval that holds the median of what the pairs sample (`median_interval`)."""
+    require_pairs("ratios (pairs)", len(ratios))
     q1, median, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
     interval, confidence = median_interval(ratios)
     return {"median": median, "quartiles": [q1, q3], "pairs": len(ratios),

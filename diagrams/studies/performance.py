@@ -29,7 +29,7 @@ from baxter_nash.diagrams.loop.closed_loop import build_closed_loop, initial_sta
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.simulate import LimitsCheck, advance_checked, make_simulator
 from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, add_arm, arm_plant
-from baxter_nash.diagrams.studies.pairs import paired_figures, settled
+from baxter_nash.diagrams.studies.pairs import paired_figures, require_pairs, settled
 
 
 @dataclass
@@ -318,6 +318,8 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
     beside: a second ideal scenario, its run against its C++ loop (the run's ratio
     beside the point of the target). campaign_pairs: the campaign's pairs at each run length
     (campaign_bench.bench_campaign)."""
+    if campaign_runs:
+        require_pairs("campaign_pairs", campaign_pairs)
     timings, loops, walls = loop_timings(ideal, twin, repetitions, beside)
     ratio = lambda a, b: timings[b]["min_s"] / timings[a]["min_s"]
     ratios = {"ideal_run": ratio("ideal_nash_run", "ideal_cpp_logged"),

@@ -178,14 +178,14 @@ def test_paired_bare_runs_and_campaigns_give_an_overhead(tmp_path):
 def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
     """Two pairs of campaigns (1 2 2 1, 2 1 1 2) on one cluster: each pair's efficiency
     lies well above a half, which two workers no faster than one would give (the one
-    worker's campaigns not held to one worker), and not far above 1. Eight runs of 2 s
-    (about 80 ms each) beside a start and end of about 70 ms gave quartiles of 0.80 to
-    0.92 in three runs; with the one-worker campaigns let onto both workers, 0.50 to 0.52
-    in two. (Four runs of 1 s left too little between the two: 0.66 beside another test
-    process, so it runs alone, and 0.63 alone in one CI run.)"""
+    worker's campaigns not held to one worker), and not far above 1. Sixteen runs of 2 s
+    (about 45 ms each since a run's fixed costs shrank, df23db5) beside a campaign's start
+    and end gave first quartiles of 0.80 to 0.89 in four runs (2026-12-22, a slow hour);
+    with the one-worker campaigns let onto both workers, 0.49 to 0.51 in two. (Eight runs
+    of 2 s gave 0.75 to 0.81 then, and 0.67 in one CI run; four runs of 1 s, 0.63.)"""
     from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_parallel_efficiency
-    f = paired_parallel_efficiency(_plan(8, 2.0, tmp_path), tmp_path, pairs=2)
-    assert f["pairs"] == 2 and 0.68 < f["quartiles"][0] <= f["quartiles"][1] < 1.3
+    f = paired_parallel_efficiency(_plan(16, 2.0, tmp_path), tmp_path, pairs=2)
+    assert f["pairs"] == 2 and 0.65 < f["quartiles"][0] <= f["quartiles"][1] < 1.3
 
 
 def test_paired_ratios_give_their_median_and_quartiles():

@@ -12,8 +12,7 @@ as JSON.
 
 import argparse
 
-from baxter_nash.diagrams.studies.campaign_bench import bench_campaign
-from baxter_nash.diagrams.studies.pairs import require_pairs
+from baxter_nash.diagrams.studies.campaign_bench import bench_campaign, require_arguments
 from baxter_nash.diagrams.run.outputs import write_json
 
 
@@ -28,13 +27,9 @@ def main():
                     help="pairs of Dask's reference task (plain Python; 0 skips it, else >= 2)")
     ap.add_argument("--out", default="outputs/bench_campaign.json", help="JSON file")
     args = ap.parse_args()
-    if args.runs < 2:
-        ap.error(f"--runs: {args.runs} is invalid; give at least 2")
-    if not args.duration > 0:
-        ap.error(f"--duration: {args.duration} is invalid; give a positive time")
     try:
-        require_pairs("--pairs", args.pairs)
-        require_pairs("--reference-pairs", args.reference_pairs, none=True)
+        require_arguments(args.runs, args.duration, args.pairs, args.reference_pairs,
+                          name=lambda keyword: "--" + keyword.replace("_", "-"))
     except ValueError as bad:
         ap.error(str(bad))
     result = bench_campaign(args.runs, args.duration, reference_pairs=args.reference_pairs,

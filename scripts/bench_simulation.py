@@ -22,8 +22,8 @@ from baxter_nash.analysis import IndefiniteWeightWarning
 from baxter_nash.diagrams import load_scenario
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.outputs import write_json
-from baxter_nash.diagrams.studies.performance import benchmark, verdict_lines
-from baxter_nash.diagrams.studies.pairs import require_pairs
+from baxter_nash.diagrams.studies.performance import (benchmark, require_arguments,
+                                                      verdict_lines)
 from baxter_nash.diagrams.scenario import Scenario
 
 
@@ -38,12 +38,9 @@ def main():
     ap.add_argument("--no-contact", action="store_true", help="skip the contact main job")
     ap.add_argument("--out", default="outputs/bench_simulation.json", help="JSON file")
     args = ap.parse_args()
-    if args.repetitions < 1:
-        ap.error(f"--repetitions: {args.repetitions} is invalid; give at least 1")
-    if args.campaign_runs == 1 or args.campaign_runs < 0:
-        ap.error(f"--campaign-runs: {args.campaign_runs} is invalid; give 0 or at least 2")
     try:
-        require_pairs("--campaign-pairs", args.campaign_pairs)
+        require_arguments(args.repetitions, args.campaign_runs, args.campaign_pairs,
+                          name=lambda keyword: "--" + keyword.replace("_", "-"))
     except ValueError as bad:
         ap.error(str(bad))
     warnings.simplefilter("ignore", IndefiniteWeightWarning)

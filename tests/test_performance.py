@@ -422,8 +422,11 @@ def test_the_dask_reference_gives_an_efficiency():
     ("bench_campaign.py", ["--reference-pairs", "1"],
      "--reference-pairs: 1 is invalid; give 0 (none) or at least 2"),
     ("bench_simulation.py", ["--campaign-pairs", "1"],
-     "--campaign-pairs: 1 is invalid; give at least 2")])
-def test_the_benchmarks_refuse_too_few_pairs_in_one_line_before_any_work(
+     "--campaign-pairs: 1 is invalid; give at least 2"),
+    ("bench_campaign.py", ["--runs", "1"], "--runs: 1 is invalid; give at least 2"),
+    ("bench_simulation.py", ["--campaign-runs", "1"],
+     "--campaign-runs: 1 is invalid; give 0 or at least 2")])
+def test_the_benchmarks_refuse_bad_counts_in_one_line_before_any_work(
         script, args, message, tmp_path):
     """One pair has no quartiles: once, --reference-pairs 1 failed only after the whole
     benchmark had run."""
@@ -438,15 +441,18 @@ def test_the_benchmarks_refuse_too_few_pairs_in_one_line_before_any_work(
     assert not out.exists()
 
 
-
 @pytest.mark.parametrize("name, kwargs, message", [
     ("bench_campaign", {"pairs": 1}, "pairs: 1 is invalid; give at least 2"),
     ("bench_campaign", {"reference_pairs": 1}, "reference_pairs: 1 is invalid; give 0 (none)"),
     ("bench_campaign", {"runs": 1}, "runs: 1 is invalid; give at least 2"),
     ("benchmark", {"ideal": None, "twin": None, "campaign_pairs": 1},
      "campaign_pairs: 1 is invalid; give at least 2"),
+    ("benchmark", {"ideal": None, "twin": None, "campaign_runs": 1},
+     "campaign_runs: 1 is invalid; give 0 or at least 2"),
+    ("benchmark", {"ideal": None, "twin": None, "repetitions": 0},
+     "repetitions: 0 is invalid; give at least 1"),
     ("paired_figures", {"ratios": [1.1]}, "ratios (pairs): 1 is invalid")])
-def test_the_benchmark_functions_refuse_too_few_pairs_before_any_work(name, kwargs, message):
+def test_the_benchmark_functions_refuse_bad_counts_before_any_work(name, kwargs, message):
     """A library caller gets the scripts' one line too, naming the keyword, before any
     run (`None` scenarios would fail at once if any work began), where one pair once
     reached `statistics.quantiles` only after the whole benchmark."""

@@ -179,7 +179,7 @@ def bench_campaign(runs=32, duration=4.0, rounds=5, reference_pairs=4, pairs=4):
     with the drift taken out, from `pairs` pairs each of campaigns against bare runs and
     of one worker against two (`drift_free`), and Dask's own cost for a reference task of
     the bare run's length (`dask_reference`, `reference_pairs` pairs; 0 skips it)."""
-    _require_arguments(runs, duration, pairs, reference_pairs)
+    require_arguments(runs, duration, pairs, reference_pairs)
     from baxter_nash.diagrams.scenario import dump_scenario
     out = {"runs": runs, "duration_s": duration, "rounds": rounds, "pairs": pairs}
     with tempfile.TemporaryDirectory() as tmp:
@@ -268,14 +268,15 @@ def paired_parallel_efficiency(plan, tmp, pairs=4):
         pairs)
 
 
-def _require_arguments(runs, duration, pairs, reference_pairs):
-    """bench_campaign's arguments, each refused in one line before any work starts."""
+def require_arguments(runs, duration, pairs, reference_pairs, name=str):
+    """bench_campaign's arguments, each refused in one line before any work starts that
+    names it as `name(keyword)` (scripts/bench_campaign.py passes its flags' spelling)."""
     if runs < 2:
-        raise ValueError(f"runs: {runs} is invalid; give at least 2 (two workers)")
+        raise ValueError(f"{name('runs')}: {runs} is invalid; give at least 2")
     if not duration > 0:
-        raise ValueError(f"duration: {duration} is invalid; give a positive time")
-    require_pairs("pairs", pairs)
-    require_pairs("reference_pairs", reference_pairs, none=True)
+        raise ValueError(f"{name('duration')}: {duration} is invalid; give a positive time")
+    require_pairs(name("pairs"), pairs)
+    require_pairs(name("reference_pairs"), reference_pairs, none=True)
 
 
 def _rounds(plan, rounds, tmp, pool, texts):

@@ -309,6 +309,18 @@ def _settled(holds, kind, bound, figures):
             "settled": settled(holds, kind, bound, figures)}
 
 
+def require_arguments(repetitions, campaign_runs, campaign_pairs, name=str):
+    """benchmark's counts, each refused in one line before any work starts that names it
+    as `name(keyword)` (scripts/bench_simulation.py passes its flags' spelling)."""
+    if repetitions < 1:
+        raise ValueError(f"{name('repetitions')}: {repetitions} is invalid; give at least 1")
+    if campaign_runs == 1 or campaign_runs < 0:
+        raise ValueError(f"{name('campaign_runs')}: {campaign_runs} is invalid; give 0 or "
+                         "at least 2")
+    if campaign_runs:
+        require_pairs(name("campaign_pairs"), campaign_pairs)
+
+
 def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, contact=True,
               campaign_runs=16, beside=None, campaign_pairs=4):
     """Every figure of scripts/bench_simulation.py as one dictionary (see README,
@@ -318,8 +330,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
     beside: a second ideal scenario, its run against its C++ loop (the run's ratio
     beside the point of the target). campaign_pairs: the campaign's pairs at each run length
     (campaign_bench.bench_campaign)."""
-    if campaign_runs:
-        require_pairs("campaign_pairs", campaign_pairs)
+    require_arguments(repetitions, campaign_runs, campaign_pairs)
     timings, loops, walls = loop_timings(ideal, twin, repetitions, beside)
     ratio = lambda a, b: timings[b]["min_s"] / timings[a]["min_s"]
     ratios = {"ideal_run": ratio("ideal_nash_run", "ideal_cpp_logged"),

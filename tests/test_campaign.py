@@ -80,9 +80,29 @@ def test_campaign_expands_deterministically(campaign_file):
     assert plan.run(13).values["plant.mass_scale"] == pytest.approx(rng.uniform(0.9, 1.1), abs=0)
 
 
+@pytest.mark.parametrize("duration", [0.5, 2.0, 3.0, 7.9, 8.0, 24.0])
+@pytest.mark.parametrize("threads", [1, 2, 3, 4])
+def test_short_runs_go_several_to_a_task_shared_evenly(duration, threads):
+    """Every run once, in order; up to 8 s of simulation a task; at least two tasks a
+    thread and a multiple of the threads (or one run a task); sizes within one run."""
+    from baxter_nash.diagrams.campaign.tasks import group
+    for n in range(1, 61):
+        groups = group(list(range(n)), [duration] * n, threads)
+        sizes = [len(g) for g in groups]
+        assert [i for g in groups for i in g] == list(range(n))
+        assert max(sizes) * duration <= 8.0 or max(sizes) == 1
+        assert max(sizes) - min(sizes) <= 1
+        assert len(groups) == n or (len(groups) % threads == 0 and len(groups) >= 2 * threads)
+    # by hand: sixteen 2 s runs make four tasks of four runs on one or two threads
+    assert [len(g) for g in group(list(range(16)), [2.0] * 16, 2)] == [4, 4, 4, 4]
+    assert [len(g) for g in group(list(range(18)), [2.0] * 18, 2)] == [3] * 6
+    assert group(list(range(5)), [24.0] * 5, 2) == [[k] for k in range(5)]
+
+
 def test_two_workers_give_the_one_worker_table(campaign_file, one_worker, tmp_path):
     result = run_campaign(load_campaign(campaign_file), tmp_path / "out", workers=2)
     assert result.workers == 2 and result.ran == RUNS
+    assert result.tasks == 4                  # sixteen 2 s runs, four to a task
     assert_same_table(result.rows, one_worker)
     assert all(r["status"] in ("ok", "limits", "unstable") for r in result.rows)
     labels = load_campaign(campaign_file).labels

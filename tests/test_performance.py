@@ -123,9 +123,9 @@ def test_the_campaign_benchmark_splits_the_overhead_outside_and_inside_the_runs(
     inside each run (two at a time: 0.119 / 0.14 of the workers' time)."""
     from baxter_nash.diagrams.studies.campaign_bench import _round
     one = {"s_per_run": 0.13, "in_run_s": 0.12, "before_first_run_s": 0.05,
-           "after_last_row_s": 0.02, "between_runs_s": 0.003}
+           "after_last_row_s": 0.02, "between_tasks_s": 0.003, "client_cpu_s_per_run": 0.004}
     two = {"s_per_run": 0.07, "in_run_s": 0.119, "before_first_run_s": 0.06,
-           "after_last_row_s": 0.01}
+           "after_last_row_s": 0.01, "client_cpu_s_per_run": 0.005}
     row = _round([0.10, 0.12, 0.11], one, two)
     assert row["overhead_s_per_run"] == pytest.approx(0.02)
     assert row["overhead_fraction_of_bare_run"] == pytest.approx(0.02 / 0.11)
@@ -135,20 +135,36 @@ def test_the_campaign_benchmark_splits_the_overhead_outside_and_inside_the_runs(
     assert row["parallel_efficiency"] == pytest.approx((0.13 / 0.11) / (2 * 0.07 / 0.115))
     assert row["two_workers_in_runs_fraction"] == pytest.approx(0.85)
     assert row["one_worker_over_its_runs"] == pytest.approx(0.13 / 0.12)
-    assert (row["one_worker_before_first_run_s"], row["one_worker_between_runs_s"],
+    assert (row["one_worker_before_first_run_s"], row["one_worker_between_tasks_s"],
             row["two_workers_after_last_row_s"]) == (0.05, 0.003, 0.01)
+    assert (row["one_worker_client_cpu_s_per_run"],
+            row["two_workers_client_cpu_s_per_run"]) == (0.004, 0.005)
 
 
-def test_a_campaigns_timeline_is_read_from_its_rows_arrivals():
-    """By hand: rows arriving at 0.15, 0.26 and 0.38 s of a 0.40 s campaign, their runs
+def test_a_campaigns_timeline_is_read_from_its_tasks_arrivals():
+    """By hand: tasks arriving at 0.15, 0.26 and 0.38 s of a 0.40 s campaign, their runs
     0.10, 0.10 and 0.11 s long: the first run started at 0.05 s, the last row came
-    0.02 s before the end, the gaps between a row and the next run's start are 0.01 s."""
+    0.02 s before the end, the gaps between a task and the next one's start are 0.01 s."""
     from baxter_nash.diagrams.studies.campaign_bench import timeline
     t = timeline([(0.15, 0.10), (0.26, 0.10), (0.38, 0.11)], 0.40, one_worker=True)
     assert t["before_first_run_s"] == pytest.approx(0.05)
     assert t["after_last_row_s"] == pytest.approx(0.02)
-    assert t["between_runs_s"] == pytest.approx(0.01)
-    assert "between_runs_s" not in timeline([(0.15, 0.10), (0.16, 0.10)], 0.2, False)
+    assert t["between_tasks_s"] == pytest.approx(0.01)
+    assert "between_tasks_s" not in timeline([(0.15, 0.10), (0.16, 0.10)], 0.2, False)
+
+
+def test_rows_are_folded_into_the_tasks_that_carried_them(tmp_path):
+    """By hand: eight 2 s runs make two tasks of four on one thread (8 s of simulation a
+    task): runs 0 to 3 arriving from 0.40 s after 0.1 s of running each make one task
+    arriving at 0.40 s with 0.4 s of runs, runs 4 to 7 one at 0.81 s with 0.41 s."""
+    from baxter_nash.diagrams.studies.campaign_bench import _plan, task_arrivals
+    plan = _plan(8, 2.0, tmp_path)
+    rows = [(0.40, 0, 0.1), (0.40, 1, 0.1), (0.41, 2, 0.1), (0.41, 3, 0.1),
+            (0.81, 4, 0.1), (0.81, 5, 0.11), (0.81, 6, 0.1), (0.82, 7, 0.1)]
+    tasks = task_arrivals(rows, plan, 1)
+    assert [t for t, _ in tasks] == [0.40, 0.81]
+    assert [in_run for _, in_run in tasks] == pytest.approx([0.4, 0.41])
+    assert len(task_arrivals(rows, plan, 2)) == 4          # two tasks a thread at least
 
 
 def test_the_drift_free_figures_are_the_paired_medians_and_the_parts_product():
@@ -176,15 +192,15 @@ def test_paired_bare_runs_and_campaigns_give_an_overhead(tmp_path):
 
 @pytest.mark.wallclock     # two workers need both cores: another test beside them drops it
 def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
-    """Two pairs of campaigns (1 2 2 1, 2 1 1 2) on one cluster: each pair's efficiency
-    lies well above a half, which two workers no faster than one would give (the one
-    worker's campaigns not held to one worker), and not far above 1. Sixteen runs of 2 s
-    (about 45 ms each since a run's fixed costs shrank, df23db5) beside a campaign's start
-    and end gave first quartiles of 0.80 to 0.89 in four runs (2026-12-22, a slow hour);
-    with the one-worker campaigns let onto both workers, 0.49 to 0.51 in two. (Eight runs
-    of 2 s gave 0.75 to 0.81 then, and 0.67 in one CI run; four runs of 1 s, 0.63.)"""
+    """Two pairs of campaigns (1 2 2 1, 2 1 1 2) on one warmed cluster: each pair's
+    efficiency lies well above a half, which two workers no faster than one would give
+    (the one worker's campaigns not held to one worker), and not far above 1. Sixteen runs
+    of 2 s, four to a task (campaign.tasks), each worker holding two tasks of about 0.3 s,
+    gave first quartiles of 0.76 to 0.95 in eight runs (2026-12-22, 14:00 UTC); with the
+    one-worker campaigns let onto both workers, 0.44 and 0.48. (One run a task it was 0.80
+    to 0.89 and 0.49 to 0.51; eight runs of 2 s one a task once gave 0.67.)"""
     from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_parallel_efficiency
-    f = paired_parallel_efficiency(_plan(16, 2.0, tmp_path), tmp_path, pairs=2)
+    f = paired_parallel_efficiency(_plan(16, 2.0, tmp_path), tmp_path, pairs=2, warm=True)
     assert f["pairs"] == 2 and 0.65 < f["quartiles"][0] <= f["quartiles"][1] < 1.3
 
 
@@ -263,8 +279,9 @@ def test_a_runs_own_time_lies_inside_its_campaigns(tmp_path):
     c = _campaign_on_new_cluster(plan, 1, tmp_path / "out")
     assert c["cluster_start_s"] > 0 and 0 < c["in_run_s"] < c["wall_s"] / 2
     assert c["s_per_run"] == pytest.approx(c["wall_s"] / 2)
-    parts = c["before_first_run_s"] + c["after_last_row_s"] + c["between_runs_s"]
+    parts = c["before_first_run_s"] + c["after_last_row_s"] + c["between_tasks_s"]
     assert c["before_first_run_s"] > 0     # a gap may be below 0: rows return late
+    assert 0 < c["client_cpu_s_per_run"] < c["wall_s"]
     assert parts + 2 * c["in_run_s"] == pytest.approx(c["wall_s"])
 
 

@@ -5,9 +5,10 @@ The client expands the campaign and plans the task once for each distinct plan i
 (`plan_inputs`); each run goes to a worker as its base scenario's YAML text, its varied
 values and its plan's arrays (about 2 kB: broadcasting them to the workers first cost
 12 ms of the campaign's start), and the worker builds its own diagram from them (no
-pydrake object crosses a process boundary). A finished run is written at once
-(`ResultStore`); a worker that dies has its runs rescheduled by Dask elsewhere; a run that
-raises is recorded with status `error`.
+pydrake object crosses a process boundary). Short runs go several to a task
+(`campaign.tasks`: Dask's CPU a task would otherwise take the workers' cores). A finished
+task's runs are written at once (`ResultStore`); a worker that dies has its tasks
+rescheduled by Dask elsewhere; a run that raises is recorded with status `error`.
 """
 
 import contextlib
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 from baxter_nash.diagrams.campaign.plan import CampaignPlan, dump_campaign
 from baxter_nash.diagrams.campaign.store import (CampaignDirectory, ResultStore, flatten,
                                                  record_session)
+from baxter_nash.diagrams.campaign.tasks import group
 from baxter_nash.diagrams.config.yaml_schema import ConfigError
 from baxter_nash.diagrams.run.metrics import table_row
 
@@ -98,6 +100,11 @@ def execute(base_yaml, values, plan_arrays):
     scenario = with_values(_base_scenario(base_yaml), values).validate()
     with one_blas_thread():
         return run_row(scenario, None if plan_arrays is None else plan_from_arrays(plan_arrays))
+
+
+def execute_group(group):
+    """A task of several runs: `execute` for each one's arguments, their rows in order."""
+    return [execute(*args) for args in group]
 
 
 def _plans(runs):
@@ -200,6 +207,7 @@ class CampaignResult:
     ran: int                    # runs executed now (the rest were resumed)
     wall_time_s: float
     workers: int
+    tasks: int                  # the Dask tasks the runs executed now went in
     sessions: list              # every invocation that ran runs (campaign_store.SESSIONS)
 
 
@@ -224,10 +232,19 @@ def task_arguments(plan, runs):
             for r in runs]
 
 
+def worker_threads(client):
+    """The cluster's worker threads, all workers together."""
+    return sum(w["nthreads"] for w in client.scheduler_info()["workers"].values())
+
+
 def _submit(client, tasks):
-    return {client.submit(execute, *args,
-                          key=f"baxter-nash-run-{r.index}-{os.getpid()}-{time.time_ns()}",
-                          pure=False): r for r, args in tasks}
+    """{future: its runs} for `tasks` grouped by `campaign.tasks.group`."""
+    groups = group(tasks, [r.scenario.duration for r, _ in tasks],
+                   worker_threads(client))
+    return {client.submit(execute_group, [args for _, args in g],
+                          key=f"baxter-nash-runs-{g[0][0].index}-{len(g)}-{os.getpid()}-"
+                              f"{time.time_ns()}", pure=False): [r for r, _ in g]
+            for g in groups}
 
 
 def _gather(client, futures, store, progress, on_row, total, resumed):
@@ -235,16 +252,17 @@ def _gather(client, futures, store, progress, on_row, total, resumed):
     done, failed, start = resumed, 0, time.perf_counter()
     try:
         for future in as_completed(futures):
-            run = futures.pop(future)
+            runs = futures.pop(future)
             try:
-                row = future.result()
+                rows = future.result()
             except Exception as exc:   # the task itself was lost (e.g. KilledWorker)
-                row = _killed_row(exc)
-            row = _labelled(run, row)
-            store.add(row)
-            done += 1
-            failed += row["status"] != "ok"
-            on_row(row)
+                rows = [_killed_row(exc)] * len(runs)
+            for run, row in zip(runs, rows):
+                row = _labelled(run, row)
+                store.add(row)
+                done += 1
+                failed += row["status"] != "ok"
+                on_row(row)
             if progress is not None:
                 elapsed = time.perf_counter() - start
                 rate = (done - resumed) / elapsed if elapsed > 0 else 0.0
@@ -278,6 +296,7 @@ def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers
               else dask_client(workers, scheduler)) as c:
             n_workers = len(c.scheduler_info()["workers"])
             futures = _submit(c, tasks)
+            n_tasks = len(futures)
             try:
                 _gather(c, futures, store, progress, written, plan.size, len(done))
             finally:
@@ -285,4 +304,4 @@ def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers
                 wall = time.perf_counter() - start
                 sessions = record_session(directory.target, len(rows) - len(done), wall,
                                           n_workers)
-    return CampaignResult(rows, len(todo), wall, n_workers, sessions)
+    return CampaignResult(rows, len(todo), wall, n_workers, n_tasks, sessions)

@@ -10,6 +10,7 @@ efficiency is measured; and Dask's own cost for a reference task of a bare run's
 
 import concurrent.futures
 import multiprocessing
+import resource
 import statistics
 import tempfile
 import time
@@ -94,33 +95,56 @@ def _campaign_on_new_cluster(plan, workers, out):
     and warm run, timed apart): {cluster_start_s, wall_s, in_run_s (mean), and the
     campaign's own timeline (`timeline`)}. The in-run time is each row's own
     `wall_time_s` (campaign.run.run_row); the rows' arrival times are taken as they
-    are written (`on_row`)."""
+    are written (`on_row`), and folded into their tasks' (`task_arrivals`)."""
     arrivals = []
     start = time.perf_counter()
     with dask_client(workers) as client:
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), _process_cpu_s()
         result = run_campaign(plan, out, client=client,
                               on_row=lambda row: arrivals.append(
-                                  (time.perf_counter() - started, row["wall_time_s"])))
-        wall = time.perf_counter() - started
+                                  (time.perf_counter() - started, row["index"],
+                                   row["wall_time_s"])))
+        wall, cpu = time.perf_counter() - started, _process_cpu_s() - cpu
     return {"cluster_start_s": started - start, "wall_s": wall,
-            "s_per_run": wall / len(result.rows),
+            "s_per_run": wall / len(result.rows), "client_cpu_s_per_run": cpu / len(result.rows),
             "in_run_s": statistics.mean(row["wall_time_s"] for row in result.rows),
-            **timeline(arrivals, wall, one_worker=workers == 1)}
+            **timeline(task_arrivals(arrivals, plan, workers), wall, one_worker=workers == 1)}
+
+
+def _process_cpu_s():
+    """This process's CPU time, all its threads (the client's and a LocalCluster's
+    scheduler's: the CPU two workers on two cores must give up)."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def task_arrivals(arrivals, plan, threads):
+    """[(a task's arrival time, its runs' time)] in order of arrival, from the rows'
+    [(arrival time, index, own run time)]: the runs grouped as the campaign grouped them
+    for `threads` worker threads (campaign.tasks.group), a task's arrival its first row's."""
+    from baxter_nash.diagrams.campaign.tasks import group
+    runs = plan.runs()
+    task_of = {run.index: k for k, g in enumerate(group(
+        runs, [run.scenario.duration for run in runs], threads)) for run in g}
+    tasks = {}
+    for t, index, in_run in arrivals:
+        first, total = tasks.get(task_of[index], (t, 0.0))
+        tasks[task_of[index]] = (first, total + in_run)
+    return sorted(tasks.values())
 
 
 def timeline(arrivals, wall, one_worker):
-    """Where a campaign's time outside its runs goes, from the rows' arrival times (s
-    from the campaign's start) and own run times, in the campaign's own window (so the
-    machine's drift between campaigns does not enter): before the first run started
-    (the directory, the plans, the submission, the worker's first parse, plus the first
-    row's return), after the last row arrived (the table's merge and the session), and,
-    on one worker, the median gap between one row's arrival and the start of the next
-    run (the dispatch a run)."""
+    """Where a campaign's time outside its runs goes, from its tasks' arrival times (s
+    from the campaign's start) and their runs' own times (`task_arrivals`), in the
+    campaign's own window (so the machine's drift between campaigns does not enter):
+    before the first run started (the directory, the plans, the submission, the worker's
+    first parse, plus the first task's return), after the last row arrived (the table's
+    merge and the session), and, on one worker, the median gap between one task's
+    arrival and the start of the next task's first run (the dispatch a task)."""
     t, in_run = zip(*arrivals)
     out = {"before_first_run_s": t[0] - in_run[0], "after_last_row_s": wall - t[-1]}
     if one_worker and len(t) > 1:
-        out["between_runs_s"] = statistics.median(
+        out["between_tasks_s"] = statistics.median(
             t[k + 1] - t[k] - in_run[k + 1] for k in range(len(t) - 1))
     return out
 
@@ -257,15 +281,18 @@ def paired_overhead(plan, tmp, pairs=4):
     return paired_overhead_on_one_worker(lambda: bare_seconds_per_run(plan), campaign, pairs)
 
 
-def paired_parallel_efficiency(plan, tmp, pairs=4):
+def paired_parallel_efficiency(plan, tmp, pairs=4, warm=False):
     """The parallel efficiency with the drift taken out: on one two-worker cluster,
     campaigns on one of its workers and on both in turn
     (`pairs.paired_efficiency_on_two_workers`: 1 2 2 1, then 2 1 1 2). Everything a
     campaign costs is in it (the start, the end, the dispatch, the client's and
-    scheduler's CPU beside two workers) except the cluster's start."""
+    scheduler's CPU beside two workers) except the cluster's start. warm: one campaign on
+    both workers first, untimed (the first campaign on a new cluster is slower; the
+    rounds, on new clusters, keep that)."""
+    def campaign(client, name):
+        return run_campaign(plan, Path(tmp) / f"pair{name}", client=client)
     return paired_efficiency_on_two_workers(
-        lambda client, name: run_campaign(plan, Path(tmp) / f"pair{name}", client=client),
-        pairs)
+        campaign, pairs, warm=(lambda client: campaign(client, "warm")) if warm else None)
 
 
 def require_arguments(runs, duration, pairs, reference_pairs, name=str):
@@ -301,7 +328,8 @@ def _round(bare, one, two):
     worker's overhead is split in two: outside the runs (dispatch, the campaign's start
     and end: its wall time per run less the mean in-run time; then that time's parts,
     `timeline`) and inside them (the in-run time against the bare runs'). Of the two
-    workers: the share of their time spent inside runs, in the campaign's own window."""
+    workers: the share of their time spent inside runs, in the campaign's own window. Of
+    each: the CPU this process (the client and the cluster's scheduler) spent a run."""
     one_ref, two_ref = (bare[0] + bare[1]) / 2, (bare[1] + bare[2]) / 2
     per_one, per_two = one["s_per_run"] / one_ref, two["s_per_run"] / two_ref
     outside = one["s_per_run"] - one["in_run_s"]
@@ -315,9 +343,11 @@ def _round(bare, one, two):
             "one_worker_over_its_runs": one["s_per_run"] / one["in_run_s"],
             "one_worker_before_first_run_s": one["before_first_run_s"],
             "one_worker_after_last_row_s": one["after_last_row_s"],
-            "one_worker_between_runs_s": one["between_runs_s"],
+            "one_worker_between_tasks_s": one["between_tasks_s"],
             "in_run_over_bare_run": one["in_run_s"] / one_ref,
             "parallel_efficiency": per_one / (2.0 * per_two),
+            "one_worker_client_cpu_s_per_run": one["client_cpu_s_per_run"],
+            "two_workers_client_cpu_s_per_run": two["client_cpu_s_per_run"],
             "two_workers_before_first_run_s": two["before_first_run_s"],
             "two_workers_after_last_row_s": two["after_last_row_s"],
             "two_workers_in_runs_fraction": two["in_run_s"] / (2.0 * two["s_per_run"])}

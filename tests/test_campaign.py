@@ -99,6 +99,15 @@ def test_short_runs_go_several_to_a_task_shared_evenly(duration, threads):
     assert group(list(range(5)), [24.0] * 5, 2) == [[k] for k in range(5)]
 
 
+def test_a_scheduler_without_workers_yet_groups_for_one_thread():
+    """An external scheduler's workers may join after the campaign is submitted."""
+    from baxter_nash.diagrams.campaign.run import worker_threads
+    def client(workers):
+        return type("Client", (), {"scheduler_info": lambda self: {"workers": workers}})()
+    assert worker_threads(client({"tcp://a": {"nthreads": 2}, "tcp://b": {"nthreads": 3}})) == 5
+    assert worker_threads(client({})) == 1
+
+
 def test_two_workers_give_the_one_worker_table(campaign_file, one_worker, tmp_path):
     result = run_campaign(load_campaign(campaign_file), tmp_path / "out", workers=2)
     assert result.workers == 2 and result.ran == RUNS

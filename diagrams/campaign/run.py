@@ -102,9 +102,9 @@ def execute(base_yaml, values, plan_arrays):
         return run_row(scenario, None if plan_arrays is None else plan_from_arrays(plan_arrays))
 
 
-def execute_group(group):
+def execute_group(arguments):
     """A task of several runs: `execute` for each one's arguments, their rows in order."""
-    return [execute(*args) for args in group]
+    return [execute(*args) for args in arguments]
 
 
 def _plans(runs):
@@ -233,13 +233,15 @@ def task_arguments(plan, runs):
 
 
 def worker_threads(client):
-    """The cluster's worker threads, all workers together."""
-    return sum(w["nthreads"] for w in client.scheduler_info()["workers"].values())
+    """The cluster's worker threads, all workers together (1 while none has joined: a
+    scheduler's workers may connect after the campaign starts)."""
+    return max(1, sum(w["nthreads"] for w in client.scheduler_info()["workers"].values()))
 
 
-def _submit(client, tasks):
-    """{future: its runs} for `tasks` grouped by `campaign.tasks.group`."""
-    groups = group(tasks, [r.scenario.duration for r, _ in tasks],
+def _submit(client, arguments):
+    """{future: its runs} for [(run, its `execute` arguments)] (`task_arguments`), the
+    runs grouped into tasks by `campaign.tasks.group`."""
+    groups = group(arguments, [r.scenario.duration for r, _ in arguments],
                    worker_threads(client))
     return {client.submit(execute_group, [args for _, args in g],
                           key=f"baxter-nash-runs-{g[0][0].index}-{len(g)}-{os.getpid()}-"

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from baxter_nash.diagrams.campaign.plan import load_campaign
 from baxter_nash.diagrams.campaign.run import dask_client, run_campaign, task_arguments
+from baxter_nash.diagrams.campaign.tasks import group
 from baxter_nash.diagrams.studies.dask_reference import dask_reference
 from baxter_nash.diagrams.studies.pairs import (in_turn, paired_efficiency_on_two_workers,
                                               paired_figures, paired_overhead_on_one_worker,
@@ -122,7 +123,6 @@ def task_arrivals(arrivals, plan, threads):
     """[(a task's arrival time, its runs' time)] in order of arrival, from the rows'
     [(arrival time, index, own run time)]: the runs grouped as the campaign grouped them
     for `threads` worker threads (campaign.tasks.group), a task's arrival its first row's."""
-    from baxter_nash.diagrams.campaign.tasks import group
     runs = plan.runs()
     task_of = {run.index: k for k, g in enumerate(group(
         runs, [run.scenario.duration for run in runs], threads)) for run in g}

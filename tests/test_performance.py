@@ -425,12 +425,14 @@ def test_the_dask_reference_gives_an_overhead():
 
 @pytest.mark.wallclock     # two workers need both cores
 def test_the_dask_reference_gives_an_efficiency():
-    """Sixteen tasks of 40 ms: 640 ms a campaign on one worker, about 400 ms on two with
-    Dask's start, end and dispatch, an efficiency of about 0.8 (quartiles 0.72 to 0.84 in
-    three runs), where two workers no faster than one give 0.5. (Four tasks of 20 ms left
-    too little between the two: 0.59 in one CI run.)"""
+    """Sixteen tasks of 80 ms: 1.3 s a campaign on one worker, about 0.75 s on two with
+    Dask's start, end and dispatch and the client's CPU a task (campaign.tasks), an
+    efficiency of about 0.85, where two workers no faster than one give 0.5. First
+    quartiles of 0.75 to 0.87 in four runs (2026-12-22, 15:05 UTC). (Tasks of 40 ms, where
+    the client's 5 to 7 ms a task weigh twice as much, gave 0.62 to 0.84 then and 0.59 in
+    one CI run; four tasks of 20 ms, 0.59 in another.)"""
     from baxter_nash.diagrams.studies.dask_reference import iterations_for, reference_efficiency
-    f = reference_efficiency(iterations_for(0.04), 50, tasks=16, pairs=2)
+    f = reference_efficiency(iterations_for(0.08), 50, tasks=16, pairs=2)
     assert 0.6 < f["quartiles"][0] <= f["quartiles"][1] < 1.3
 
 

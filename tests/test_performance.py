@@ -190,6 +190,63 @@ def test_paired_bare_runs_and_campaigns_give_an_overhead(tmp_path):
     assert 0.5 < f["in_campaign_run_over_bare_run"]["median"] < 1.0 + f["median"]
 
 
+TWO_CORES_FREE = 0.85     # two processes at once each this fast as one alone, or faster
+
+
+def _two_cores_at_once():
+    """This machine's two cores now: plain Python work of 0.3 s in one spawned process
+    alone, then in two at once, the time alone over the mean of the two (about 1 where
+    the cores do not slow each other; 0.61 to 0.75 in the disturbed minutes of
+    2026-12-22 15:13 to 15:40 UTC, where the benchmark's two bare runs at once took 1.33
+    and 1.64 times one alone)."""
+    import concurrent.futures
+    import multiprocessing
+    import statistics
+    from baxter_nash.diagrams.studies.dask_reference import iterations_for, python_work
+    n = iterations_for(0.3)
+    with concurrent.futures.ProcessPoolExecutor(
+            2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        for f in [pool.submit(python_work, n // 10, 1) for _ in range(2)]:
+            f.result()
+        alone = pool.submit(python_work, n, 1).result()["wall_time_s"]
+        both = [pool.submit(python_work, n, 1) for _ in range(2)]
+        return alone / statistics.mean(f.result()["wall_time_s"] for f in both)
+
+
+def assert_parallel(measure, bound):
+    """measure() (a first quartile of paired efficiencies) above bound, at the first or a
+    second try. Broken, two workers no faster than one give about 0.5 every time. Where
+    both tries fall short, this machine's two cores are measured (`_two_cores_at_once`):
+    below TWO_CORES_FREE two working workers and two no faster than one give about the
+    same efficiency, and the test says so and skips; otherwise it fails."""
+    quartiles = [measure()]
+    if quartiles[0] <= bound:
+        quartiles.append(measure())
+    if quartiles[-1] > bound:
+        return
+    cores = _two_cores_at_once()
+    if cores < TWO_CORES_FREE:
+        pytest.skip(f"efficiencies {quartiles} undecided: two processes at once ran "
+                    f"{cores:.2f} times as fast as one alone (below {TWO_CORES_FREE})")
+    assert quartiles[-1] > bound, f"two cores free ({cores:.2f}), efficiencies {quartiles}"
+
+
+def test_an_efficiency_short_of_its_bound_fails_unless_the_cores_were_busy(monkeypatch):
+    """A second try may pass; two short tries fail with two cores free and skip, saying
+    so, where the machine could not run two processes at once."""
+    import sys
+    module = sys.modules[__name__]
+    tries = iter([0.5, 0.7])
+    assert_parallel(lambda: next(tries), 0.65)
+    assert next(tries, None) is None                  # both tries taken
+    monkeypatch.setattr(module, "_two_cores_at_once", lambda: 0.98)
+    with pytest.raises(AssertionError, match="two cores free"):
+        assert_parallel(lambda: 0.5, 0.65)
+    monkeypatch.setattr(module, "_two_cores_at_once", lambda: 0.61)
+    with pytest.raises(pytest.skip.Exception, match="undecided: two processes at once ran 0.61"):
+        assert_parallel(lambda: 0.5, 0.65)
+
+
 @pytest.mark.wallclock     # two workers need both cores: another test beside them drops it
 def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
     """Two pairs of campaigns (1 2 2 1, 2 1 1 2) on one warmed cluster: each pair's
@@ -200,8 +257,11 @@ def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
     one-worker campaigns let onto both workers, 0.44 and 0.48. (One run a task it was 0.80
     to 0.89 and 0.49 to 0.51; eight runs of 2 s one a task once gave 0.67.)"""
     from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_parallel_efficiency
-    f = paired_parallel_efficiency(_plan(16, 2.0, tmp_path), tmp_path, pairs=2, warm=True)
-    assert f["pairs"] == 2 and 0.65 < f["quartiles"][0] <= f["quartiles"][1] < 1.3
+    def measure():
+        f = paired_parallel_efficiency(_plan(16, 2.0, tmp_path), tmp_path, pairs=2, warm=True)
+        assert f["pairs"] == 2 and f["quartiles"][0] <= f["quartiles"][1] < 1.3
+        return f["quartiles"][0]
+    assert_parallel(measure, 0.65)
 
 
 def test_paired_ratios_give_their_median_and_quartiles():
@@ -432,8 +492,11 @@ def test_the_dask_reference_gives_an_efficiency():
     the client's 5 to 7 ms a task weigh twice as much, gave 0.62 to 0.84 then and 0.59 in
     one CI run; four tasks of 20 ms, 0.59 in another.)"""
     from baxter_nash.diagrams.studies.dask_reference import iterations_for, reference_efficiency
-    f = reference_efficiency(iterations_for(0.08), 50, tasks=16, pairs=2)
-    assert 0.6 < f["quartiles"][0] <= f["quartiles"][1] < 1.3
+    def measure():
+        f = reference_efficiency(iterations_for(0.08), 50, tasks=16, pairs=2)
+        assert f["quartiles"][0] <= f["quartiles"][1] < 1.3
+        return f["quartiles"][0]
+    assert_parallel(measure, 0.6)
 
 
 @pytest.mark.parametrize("script, args, message", [

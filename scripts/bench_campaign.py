@@ -13,6 +13,7 @@ as JSON.
 import argparse
 
 from baxter_nash.diagrams.studies.campaign_bench import bench_campaign, require_arguments
+from baxter_nash.diagrams.studies.pairs import flag
 from baxter_nash.diagrams.run.outputs import write_json
 
 
@@ -29,7 +30,7 @@ def main():
     args = ap.parse_args()
     try:
         require_arguments(args.runs, args.duration, args.pairs, args.reference_pairs,
-                          name=lambda keyword: "--" + keyword.replace("_", "-"))
+                          name=flag)
     except ValueError as bad:
         ap.error(str(bad))
     result = bench_campaign(args.runs, args.duration, reference_pairs=args.reference_pairs,

@@ -24,6 +24,7 @@ from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.outputs import write_json
 from baxter_nash.diagrams.studies.performance import (benchmark, require_arguments,
                                                       verdict_lines)
+from baxter_nash.diagrams.studies.pairs import flag
 from baxter_nash.diagrams.scenario import Scenario
 
 
@@ -40,7 +41,7 @@ def main():
     args = ap.parse_args()
     try:
         require_arguments(args.repetitions, args.campaign_runs, args.campaign_pairs,
-                          name=lambda keyword: "--" + keyword.replace("_", "-"))
+                          name=flag)
     except ValueError as bad:
         ap.error(str(bad))
     warnings.simplefilter("ignore", IndefiniteWeightWarning)

@@ -289,7 +289,7 @@ def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers
         store = ResultStore(directory.target)
         done = store.done()
         todo = [r for r in runs if r.index not in done]
-        tasks = task_arguments(plan, todo)
+        arguments = task_arguments(plan, todo)
         def written(row):
             directory.keep()
             if on_row is not None:
@@ -297,7 +297,7 @@ def run_campaign(plan: CampaignPlan, out, resume=False, overwrite=False, workers
         with (contextlib.nullcontext(client) if client is not None
               else dask_client(workers, scheduler)) as c:
             n_workers = len(c.scheduler_info()["workers"])
-            futures = _submit(c, tasks)
+            futures = _submit(c, arguments)
             n_tasks = len(futures)
             try:
                 _gather(c, futures, store, progress, written, plan.size, len(done))

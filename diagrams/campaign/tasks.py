@@ -5,8 +5,8 @@ of CPU a task, whatever the task does: measured with a task of 70 ms of plain Py
 work returning a 69-number row, submitted and gathered as a campaign does. On two
 workers sharing two cores that CPU is taken from the workers: sixteen 2 s runs of the
 default scenario (about 70 ms each), one run a task, kept 15 % of a core busy in the
-client's process and ran at a parallel efficiency of 0.82; two and four runs a task, at
-0.92 and 0.95 (medians of six pairs; README, Performance).
+client's process. One and four runs a task interleaved, eight pairs: parallel efficiency
+0.861 against 0.922, the client's CPU 6.8 against 3.0 ms a run (README, Performance).
 
 So runs are grouped, up to TASK_SIMULATED_S of simulation a task: the run length at
 which one run a task already met the campaign targets (the benchmark's 8 s runs). Runs

@@ -30,6 +30,12 @@ def abba(p, a, b):
 CONFIDENCE = 0.9    # the median intervals' least confidence, where the pairs allow it
 
 
+def flag(keyword):
+    """A keyword's command-line spelling (`reference_pairs` -> `--reference-pairs`), as
+    the benchmark scripts name it in their one-line refusals."""
+    return "--" + keyword.replace("_", "-")
+
+
 def require_pairs(name, n, none=False):
     """Refuse, in one line that names the parameter `name`, a count of pairs no figure can
     come from: fewer than two (a median interval needs two pairs), where `none` lets 0

@@ -2,14 +2,15 @@
 """Every performance figure and target of the project as one JSON (diagrams.studies.performance):
 the loops against the simplest all-C++ Drake loop of the same law (interleaved, one process;
 `run` on the default scenario, and beside it the paper's preset),
-the Nash solve against Drake's LQR (also with both cores busy), the contact main job, a
-campaign's overhead and parallel efficiency at runs of 2, 4 and 8 simulated s (the worst
-counts); the reference loops' code is in that module. The targets take each figure with
-the machine's drift taken out (paired); a target measured in pairs also gives each
-figure's median interval, its confidence, and whether the intervals settle the verdict
-("settled"; more pairs, `--campaign-pairs`, narrow the campaign's); the minimums' and
-brackets' figures are beside them ("targets_unpaired"). It prints the JSON, then a line a
-target.
+the Nash solve against Drake's LQR (also with both cores busy), the contact main job (beside
+its all-C++ reference of the same physics, in pairs), a campaign's overhead and parallel
+efficiency at runs of 2, 4 and 8 simulated s (the worst counts); the reference loops'
+code is in that module and in contact_reference. The targets take each figure with the
+machine's drift taken out (paired); a target measured in pairs also gives each figure's
+median interval, its confidence, and whether the intervals settle the verdict ("settled";
+more pairs, `--campaign-pairs`, narrow the campaign's); the minimums' and brackets' figures
+are beside them ("targets_unpaired"). It writes the JSON, then prints a line a target and
+one for the contact main job against its reference.
 
     .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--campaign-runs 16]
         [--campaign-pairs 4] [--no-contact] [--out FILE]
@@ -24,6 +25,7 @@ from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.outputs import write_json
 from baxter_nash.diagrams.studies.performance import (benchmark, require_arguments,
                                                       verdict_lines)
+from baxter_nash.diagrams.studies.contact_reference import reference_line
 from baxter_nash.diagrams.studies.pairs import flag
 from baxter_nash.diagrams.scenario import Scenario
 
@@ -51,6 +53,8 @@ def main():
                        campaign_pairs=args.campaign_pairs)
     write_json(result, args.out)
     print("\n".join(verdict_lines(result["targets"])))
+    if result["contact_main_job"]:
+        print(reference_line(result["contact_main_job"]))
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ same true arm alone (no scene, no SceneGraph), the plan's quintics as a Drake
 the Nash game's equivalent per-joint gains (it tracks identically, see
 InverseDynamicsPD), and optionally logging at the scenario's log period (state, torque,
 desired). On the twin's 1 kHz loop the reference samples the same law with a
-ZeroOrderHold into the same discrete arm, without the twin's other effects.
+ZeroOrderHold into the same discrete arm, without the twin's other effects. The contact
+main job's reference is its own loop with its Python systems replaced (contact_reference).
 """
 
 import statistics
@@ -29,6 +30,7 @@ from baxter_nash.diagrams.loop.closed_loop import build_closed_loop, initial_sta
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.simulate import LimitsCheck, advance_checked, make_simulator
 from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, add_arm, arm_plant
+from baxter_nash.diagrams.studies.contact_reference import paired_main_job
 from baxter_nash.diagrams.studies.pairs import paired_figures, require_pairs, settled
 
 
@@ -358,7 +360,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
         "build_s": {"ideal": build_time_s(ideal), "twin": build_time_s(twin)},
         "startup_s": startup_time_s() if startup else None,
         "nash_solve": nash_solve(),
-        "contact_main_job": contact_main_job() if contact else None,
+        "contact_main_job": paired_main_job() if contact else None,
         "campaign": None,
     }
     if campaign_runs:
@@ -499,22 +501,3 @@ def nash_solve(repeats=40):
             "iterations": solution.iterations, "path": solution.attempts[-1],
             "whole_game_newton": {"median_ms": whole_ms, "ratio": whole_ms / lqr_ms},
             "under_two_busy_processes": solve_under_load(game)}
-
-
-def contact_main_job(config="scenarios/pick_and_place.yaml", repetitions=2):
-    """The main job simulated as `run` does (its wall time and real-time factor, the
-    best of `repetitions`) and the task's outcome."""
-    from baxter_nash.diagrams.run.simulate import simulate
-    from baxter_nash.diagrams.scenario import load_scenario
-    scenario = load_scenario(config)
-    results = [simulate(scenario) for _ in range(repetitions)]
-    best = min(results, key=lambda r: r.wall_time_s)
-    block = best.metrics["block"]
-    return {"config": config, "wall_s": best.wall_time_s,
-            "real_time_factor": scenario.duration / best.wall_time_s,
-            "walls_s": [r.wall_time_s for r in results],
-            "status": best.metrics["status"]["status"],
-            "outcome": {k: block[k] for k in ("grasped", "distance_to_marker_m",
-                                              "touched_obstacle", "max_finger_penetration_m",
-                                              "max_penetration_m")},
-            "final_error_max_rad": best.metrics["final_error_max_rad"]}

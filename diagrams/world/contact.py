@@ -163,9 +163,14 @@ def add_known_payload(builder, command, state, model, plan, frame):
         model, frame, [0.0, 0.0, plan.tcp_offset], scene.BLOCK_MASS,
         plan.grasp_end, plan.release_time))
     builder.Connect(state, payload.state)
+    return add_payload_to_command(builder, command, payload.generalized_force)
+
+
+def add_payload_to_command(builder, command, payload):
+    """command + payload (ports of generalized forces), as `command_with_payload`."""
     total = builder.AddNamedSystem("command_with_payload", Adder(2, command.size()))
     builder.Connect(command, total.get_input_port(0))
-    builder.Connect(payload.generalized_force, total.get_input_port(1))
+    builder.Connect(payload, total.get_input_port(1))
     return total.get_output_port()
 
 

@@ -264,6 +264,27 @@ def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
     assert_parallel(measure, 0.65)
 
 
+
+def test_paired_efficiency_holds_the_one_worker_campaigns_and_leaves_the_two_free():
+    """The one-worker campaigns run under a restriction to the cluster's first worker, and
+    their tasks land there; the two-worker campaigns run under none, as a real campaign
+    does (restricted tasks are never queued on Dask's scheduler: pairs module). Checked on
+    the cluster: the annotations each campaign sees and the workers that hold its results."""
+    import dask
+    from baxter_nash.diagrams.studies.pairs import paired_efficiency_on_two_workers
+    seen = []
+
+    def campaign(client, name):
+        futures = [client.submit(sum, [k, 1], pure=False) for k in range(4)]
+        client.gather(futures)
+        holders = {w for ws in client.who_has(futures).values() for w in ws}
+        seen.append((name[-1], dask.get_annotations().get("workers"), holders))
+    paired_efficiency_on_two_workers(campaign, pairs=2)
+    first = {tuple(workers)[0] for kind, workers, _ in seen if kind == "1"}
+    assert [kind for kind, _, _ in seen] == list("12212112") and len(first) == 1
+    assert all(holders <= first for kind, _, holders in seen if kind == "1")
+    assert all(workers is None for kind, workers, _ in seen if kind == "2")
+
 def test_paired_ratios_give_their_median_and_quartiles():
     from baxter_nash.diagrams.studies.pairs import paired_figures
     f = paired_figures([1.2, 0.9, 1.3, 1.0, 1.1])

@@ -5,7 +5,8 @@ kind of task the campaign benchmark compares: the project's campaigns against ba
 `simulate` calls (campaign_bench) and Dask's own cost for a reference task of plain
 Python work of the same length (dask_reference). The cluster-level pairs
 (`paired_overhead_on_one_worker`, `paired_efficiency_on_two_workers`) start the local
-cluster and hold a campaign to one or both of its workers for both kinds."""
+cluster and hold a campaign to one of its workers, or leave it free on both, for both
+kinds."""
 
 import math
 import statistics
@@ -136,17 +137,25 @@ def paired_overhead_on_one_worker(bare, campaign, pairs, warm=None):
 
 def paired_efficiency_on_two_workers(campaign, pairs, warm=None):
     """`paired_efficiency_of` on a new two-worker local cluster: campaign(client, name)
-    runs one campaign, timed here, held to the first worker or let onto both
-    (dask.annotate); warm(client), if given, runs once first."""
+    runs one campaign, timed here, held to the first worker (dask.annotate) or left free
+    on both; warm(client), if given, runs once first.
+
+    The two-worker campaign carries no restriction, as a real campaign runs. Tasks held to
+    both workers are never queued on the scheduler (Dask's `is_rootish`) and take its path
+    for restricted tasks: against free ones, interleaved, 16 runs of 2 and 4 s a campaign
+    (2026-12-24, 12:57 to 13:06 UTC), they were slower in 50 of 72 pairs and fell below an
+    efficiency of 0.85 in 6 of 60 pairs against once (README, Performance)."""
+    import contextlib
     import dask
     from baxter_nash.diagrams.campaign.run import dask_client
     with dask_client(2) as client:
-        workers = sorted(client.scheduler_info()["workers"])
+        first = sorted(client.scheduler_info()["workers"])[:1]
         if warm is not None:
             warm(client)
 
         def on(w, name):
-            with dask.annotate(workers=workers[:w]):
+            held = dask.annotate(workers=first) if w == 1 else contextlib.nullcontext()
+            with held:
                 start = time.perf_counter()
                 campaign(client, f"{name}_{w}")
                 return time.perf_counter() - start

@@ -79,8 +79,9 @@ def test_the_replayed_payload_is_the_gradient_of_the_blocks_potential(main_job):
 
 
 def test_the_reference_moves_the_block_as_the_main_job_does(main_job, reference, measured):
-    """The same physics: 0.042 mm apart at the end on 2026-12-24, against 1.8 mm from the
-    marker, its tolerance 10 mm."""
+    """The same physics: the blocks ended 0.042 mm apart on 2026-12-24 (the main job's
+    1.8 mm from the marker); the bound is 0.5 mm, and with the replay zeroed they end
+    10.9 mm apart."""
     apart = np.linalg.norm(block_position(reference) - block_position(main_job))
     measured("the reference's block from the main job's at the end [mm]", 1e3 * apart)
     assert reference.status.ok and apart <= 5e-4

@@ -264,7 +264,6 @@ def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
     assert_parallel(measure, 0.65)
 
 
-
 def test_paired_efficiency_holds_the_one_worker_campaigns_and_leaves_the_two_free():
     """The one-worker campaigns run under a restriction to the cluster's first worker, and
     their tasks land there; the two-worker campaigns run under none, as a real campaign
@@ -284,6 +283,7 @@ def test_paired_efficiency_holds_the_one_worker_campaigns_and_leaves_the_two_fre
     assert [kind for kind, _, _ in seen] == list("12212112") and len(first) == 1
     assert all(holders <= first for kind, _, holders in seen if kind == "1")
     assert all(workers is None for kind, workers, _ in seen if kind == "2")
+
 
 def test_paired_ratios_give_their_median_and_quartiles():
     from baxter_nash.diagrams.studies.pairs import paired_figures

@@ -23,14 +23,13 @@ import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from baxter_nash.models import generate as scene
-
 from baxter_nash.diagrams.loop.closed_loop import build_closed_loop
 from baxter_nash.diagrams.run.simulate import run_loop, simulate
 from baxter_nash.diagrams.scenario import load_scenario
 from baxter_nash.diagrams.studies.pairs import in_turn, paired_figures, require_pairs
 from baxter_nash.diagrams.world.contact import (Contact, add_gripper_driver,
-                                                add_payload_to_command, contact_log_ports)
+                                                add_payload_to_command, contact_log_ports,
+                                                distance_to_marker)
 
 STEP_S = 1e-6      # the payload's replay steps on and off within this
 
@@ -71,9 +70,7 @@ class ReplayedContact(Contact):
 
     def add_task(self, builder, parts, plan, grasp_period):
         add_gripper_driver(builder, parts, plan, self.grasp)
-        logs = contact_log_ports(parts, record=None)
-        del logs["contact_record"]
-        return logs
+        return contact_log_ports(parts)
 
 
 def check_main_job(scenario, config):
@@ -146,7 +143,7 @@ def reference_figures(references, best):
     return {"real_time_factor": fastest.scenario.duration / fastest.wall_time_s,
             "walls_s": [r.wall_time_s for r in references],
             "status": fastest.status.status,
-            "distance_to_marker_m": float(np.linalg.norm(end[:2] - np.array(scene.PLACE_XY))),
+            "distance_to_marker_m": distance_to_marker(end),
             "final_block_from_main_job_m": float(np.linalg.norm(end - block_position(best)))}
 
 

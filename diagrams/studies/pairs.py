@@ -142,9 +142,10 @@ def paired_efficiency_on_two_workers(campaign, pairs, warm=None):
 
     The two-worker campaign carries no restriction, as a real campaign runs. Tasks held to
     both workers are never queued on the scheduler (Dask's `is_rootish`) and take its path
-    for restricted tasks: against free ones, interleaved, 16 runs of 2 and 4 s a campaign
-    (2026-12-24, 12:57 to 13:06 UTC), they were slower in 50 of 72 pairs and fell below an
-    efficiency of 0.85 in 6 of 60 pairs against once (README, Performance)."""
+    for restricted tasks: against free ones, interleaved round by round, 16 runs of 2 and
+    4 s a campaign (2026-12-24, 12:57 to 13:06 UTC), they were slower in 50 of 72 rounds
+    and fell below an efficiency of 0.85 in 6 of 60 rounds, the free ones once (README,
+    Performance)."""
     import contextlib
     import dask
     from baxter_nash.diagrams.campaign.run import dask_client

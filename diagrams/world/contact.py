@@ -185,11 +185,20 @@ def add_contact_monitor(builder, world, period):
     return monitor.record
 
 
-def contact_log_ports(world, record: OutputPort):
+def contact_log_ports(world, record: OutputPort = None):
+    """The ports the contact world logs: the block's and the fingers' states, and the
+    contact monitor's `record` where there is one."""
     plant = world.plant
-    return {"block_state": plant.get_state_output_port(world.scene),
-            "gripper_state": plant.get_state_output_port(world.gripper),
-            "contact_record": record}
+    ports = {"block_state": plant.get_state_output_port(world.scene),
+             "gripper_state": plant.get_state_output_port(world.gripper)}
+    if record is not None:
+        ports["contact_record"] = record
+    return ports
+
+
+def distance_to_marker(position):
+    """The horizontal distance (m) from the place marker of a world `position` [x, y, z]."""
+    return float(np.linalg.norm(np.asarray(position)[:2] - np.array(scene.PLACE_XY)))
 
 
 def _poses(plant, arm, frame_name, block_positions, arm_positions, tcp_offset):
@@ -244,11 +253,10 @@ def contact_metrics(result):
                         s["block_state"][:, :7], result.q, plan.tcp_offset)
     final = X_WB[-1]
     record = s["contact_record"][-1]
-    place = np.array(scene.PLACE_XY)
     lifted = bool(np.max(s["block_state"][:, 6]) > scene.TABLE_TOP_Z + scene.BLOCK_SIZE)
     return dict(
         final_position_m=final.translation().tolist(),
-        distance_to_marker_m=float(np.linalg.norm(final.translation()[:2] - place)),
+        distance_to_marker_m=distance_to_marker(final.translation()),
         tilt_deg=math.degrees(math.acos(max(-1.0, min(1.0, final.rotation().matrix()[2, 2])))),
         lifted=lifted,
         touched_obstacle=bool(record[1] >= 0.0),

@@ -9,11 +9,12 @@ code is in that module and in contact_reference. The targets take each figure wi
 machine's drift taken out (paired); a target measured in pairs also gives each figure's
 median interval, its confidence, and whether the intervals settle the verdict ("settled";
 more pairs, `--campaign-pairs`, narrow the campaign's); the minimums' and brackets' figures
-are beside them ("targets_unpaired"). It writes the JSON, then prints a line a target and
-one for the contact main job against its reference.
+are beside them ("targets_unpaired"). It writes the JSON, then prints a line a target, one
+for the contact main job against its reference and the malloc it ran on. Through
+scripts/fast_malloc.sh (tcmalloc, as scripts/run.sh runs the main job):
 
-    .venv/bin/python scripts/bench_simulation.py [--repetitions 5] [--campaign-runs 16]
-        [--campaign-pairs 4] [--no-contact] [--out FILE]
+    bash scripts/fast_malloc.sh .venv/bin/python scripts/bench_simulation.py
+        [--repetitions 5] [--campaign-runs 16] [--campaign-pairs 4] [--no-contact] [--out FILE]
 """
 
 import argparse
@@ -55,6 +56,7 @@ def main():
     print("\n".join(verdict_lines(result["targets"])))
     if result["contact_main_job"]:
         print(reference_line(result["contact_main_job"]))
+    print(f"malloc: {result['malloc']} (scripts/fast_malloc.sh preloads tcmalloc)")
 
 
 if __name__ == "__main__":

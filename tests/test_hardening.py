@@ -4,6 +4,7 @@ its exact exit status, one line on stderr, and every directory exactly as before
 import hashlib
 import importlib
 import json
+import os
 import re
 import signal
 import subprocess
@@ -450,8 +451,10 @@ def test_the_command_line_is_quiet_documented_and_versioned(capsys, work):
     assert "Meshcat" not in proc.stdout + proc.stderr and proc.stderr == ""
     assert (work / "replayed" / "replay.html").exists()
     m = _metrics(work / "replayed")
-    assert set(m["versions"]) == {"baxter-nash", "drake", "numpy", "scipy"}
+    assert set(m["versions"]) == {"baxter-nash", "drake", "numpy", "scipy", "malloc"}
     assert all(m["versions"].values())
+    preloaded = "libtcmalloc" in os.environ.get("LD_PRELOAD", "")
+    assert m["versions"]["malloc"] == ("tcmalloc" if preloaded else "glibc")
     code, out, _ = invoke(capsys, ["--version"])
     assert code == 0 and out.startswith("baxter-nash ")
     parser = cli.build_parser()

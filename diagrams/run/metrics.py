@@ -9,6 +9,7 @@ import numpy as np
 
 from baxter_nash import analysis as an
 from baxter_nash.analysis.alpha_choice import SETTLE_TIME_S
+from baxter_nash.diagrams.run.allocator import malloc_in_use
 
 
 SCHEMA = "baxter-nash/metrics/2"
@@ -27,7 +28,8 @@ def _versions():
             return importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:
             return None
-    return {name: version(name) for name in ("baxter-nash", "drake", "numpy", "scipy")}
+    return {**{name: version(name) for name in ("baxter-nash", "drake", "numpy", "scipy")},
+            "malloc": malloc_in_use()}
 
 
 def _integral(t, y):

@@ -29,6 +29,7 @@ from pydrake.systems.primitives import (Adder, Demultiplexer, LogVectorOutput, M
 from baxter_nash.diagrams.loop.closed_loop import build_closed_loop, initial_state, scenario_plan
 from baxter_nash.diagrams.controllers import Nash
 from baxter_nash.diagrams.run.simulate import LimitsCheck, advance_checked, make_simulator
+from baxter_nash.diagrams.run.allocator import malloc_in_use
 from baxter_nash.diagrams.arm import TRUE_ARM_STREAM, add_arm, arm_plant
 from baxter_nash.diagrams.studies.contact_reference import paired_main_job
 from baxter_nash.diagrams.studies.pairs import paired_figures, require_pairs, settled
@@ -366,6 +367,7 @@ def benchmark(ideal, twin, repetitions=5, step_samples=2000, startup=True, conta
     if campaign_runs:
         result["campaign"] = campaign_beside(campaign_runs, pairs=campaign_pairs)
     result["threads"] = _thread_pools()
+    result["malloc"] = malloc_in_use()
     result["targets"] = verdicts(headline_figures(result), headline_pairs(result))
     result["targets_unpaired"] = unpaired_figures(result)
     result["campaign_beside_dask_reference"] = beside_dask_reference(result["campaign"])

@@ -13,17 +13,25 @@ case "$choice" in
   *) echo "BAXTER_NASH_MALLOC: '$choice' is invalid; write tcmalloc (the default) or glibc" >&2
      exit 2 ;;
 esac
-[ "$#" -gt 0 ] || { echo "fast_malloc.sh: no command given; usage: bash scripts/fast_malloc.sh COMMAND [ARGS...]" >&2; exit 2; }
+if [ "$#" -eq 0 ]; then
+  echo "fast_malloc.sh: no command given; usage: bash scripts/fast_malloc.sh COMMAND [ARGS...]" >&2
+  exit 2
+fi
+# A tcmalloc already preloaded (by a parent) is dropped first, so that glibc means glibc.
+kept=()
+IFS=': ' read -ra preloads <<< "${LD_PRELOAD:-}"
+for p in "${preloads[@]}"; do [[ "$p" == *libtcmalloc* ]] || kept+=("$p"); done
 lib=""
 if [ "$choice" = tcmalloc ]; then
   for dir in "/usr/lib/$(uname -m)-linux-gnu" /usr/lib64 /usr/lib /usr/local/lib; do
     if [ -e "$dir/libtcmalloc_minimal.so.4" ]; then lib="$dir/libtcmalloc_minimal.so.4"; break; fi
   done
+  if [ -z "$lib" ]; then
+    echo "fast_malloc.sh: libtcmalloc_minimal.so.4 not found, so glibc's malloc (slower;" \
+         "apt-get install libtcmalloc-minimal4)" >&2
+  fi
 fi
-if [ -n "$lib" ]; then
-  export LD_PRELOAD="$lib${LD_PRELOAD:+:$LD_PRELOAD}"
-elif [ "$choice" = tcmalloc ]; then
-  echo "fast_malloc.sh: libtcmalloc_minimal.so.4 not found, so glibc's malloc (slower;" \
-       "apt-get install libtcmalloc-minimal4)" >&2
-fi
+parts=(${lib:+"$lib"} "${kept[@]}")
+LD_PRELOAD="$(IFS=:; echo "${parts[*]}")"
+if [ -n "$LD_PRELOAD" ]; then export LD_PRELOAD; else unset LD_PRELOAD; fi
 exec "$@"

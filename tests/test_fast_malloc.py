@@ -59,14 +59,24 @@ def test_the_contact_physics_is_the_same_to_the_bit_on_tcmalloc_and_on_glibc(tcm
     assert fast.stderr == "" and plain.stderr == ""
 
 
+def _under(preload, choice, code):
+    env = {**os.environ, "LD_PRELOAD": preload, "BAXTER_NASH_MALLOC": choice}
+    return subprocess.run(["bash", str(WRAPPER), sys.executable, "-c", code], env=env,
+                          capture_output=True, text=True).stdout.split()
+
+
 def test_the_preload_is_tcmalloc_and_keeps_a_preload_already_there(tcmalloc):
-    code = "import os; print(os.environ['LD_PRELOAD'])"
+    code = "import os; print(os.environ.get('LD_PRELOAD', 'none'))"
     assert _wrapped(code).stdout.split() == [str(tcmalloc)]
-    env = {**os.environ, "LD_PRELOAD": "libm.so.6"}
-    env.pop("BAXTER_NASH_MALLOC", None)
-    kept = subprocess.run(["bash", str(WRAPPER), sys.executable, "-c", code], env=env,
-                          capture_output=True, text=True)
-    assert kept.stdout.split() == [f"{tcmalloc}:libm.so.6"]
+    assert _under("libm.so.6", "tcmalloc", code) == [f"{tcmalloc}:libm.so.6"]
+    assert _under(f"{tcmalloc}:libm.so.6", "tcmalloc", code) == [f"{tcmalloc}:libm.so.6"]
+
+
+def test_glibc_drops_a_tcmalloc_a_parent_preloaded(tcmalloc):
+    code = ("import os; from baxter_nash.diagrams.run.allocator import malloc_in_use; "
+            "print(malloc_in_use(), os.environ.get('LD_PRELOAD', 'none'))")
+    assert _under(f"{tcmalloc}:libm.so.6", "glibc", code) == ["glibc", "libm.so.6"]
+    assert _under(str(tcmalloc), "glibc", code) == ["glibc", "none"]
 
 
 def test_the_wrapper_refuses_a_bad_choice_and_no_command_in_one_line():

@@ -40,10 +40,12 @@ def tcmalloc():
     return found[0]
 
 
-def _wrapped(code, choice=None):
+def _wrapped(code, choice=None, preload=None):
+    """`code` run by this Python through the wrapper, with BAXTER_NASH_MALLOC=`choice` and
+    LD_PRELOAD=`preload` (each unset when None)."""
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "BAXTER_NASH_MALLOC")}
-    if choice is not None:
-        env["BAXTER_NASH_MALLOC"] = choice
+    env.update({k: v for k, v in (("BAXTER_NASH_MALLOC", choice), ("LD_PRELOAD", preload))
+                if v is not None})
     return subprocess.run(["bash", str(WRAPPER), sys.executable, "-c", code], cwd=ROOT,
                           env=env, capture_output=True, text=True)
 
@@ -59,24 +61,21 @@ def test_the_contact_physics_is_the_same_to_the_bit_on_tcmalloc_and_on_glibc(tcm
     assert fast.stderr == "" and plain.stderr == ""
 
 
-def _under(preload, choice, code):
-    env = {**os.environ, "LD_PRELOAD": preload, "BAXTER_NASH_MALLOC": choice}
-    return subprocess.run(["bash", str(WRAPPER), sys.executable, "-c", code], env=env,
-                          capture_output=True, text=True).stdout.split()
-
-
 def test_the_preload_is_tcmalloc_and_keeps_a_preload_already_there(tcmalloc):
     code = "import os; print(os.environ.get('LD_PRELOAD', 'none'))"
-    assert _wrapped(code).stdout.split() == [str(tcmalloc)]
-    assert _under("libm.so.6", "tcmalloc", code) == [f"{tcmalloc}:libm.so.6"]
-    assert _under(f"{tcmalloc}:libm.so.6", "tcmalloc", code) == [f"{tcmalloc}:libm.so.6"]
+    def preloaded(*args):
+        return _wrapped(code, *args).stdout.split()
+    assert preloaded() == [str(tcmalloc)]
+    assert preloaded("tcmalloc", "libm.so.6") == [f"{tcmalloc}:libm.so.6"]
+    assert preloaded("tcmalloc", f"{tcmalloc}:libm.so.6") == [f"{tcmalloc}:libm.so.6"]
 
 
 def test_glibc_drops_a_tcmalloc_a_parent_preloaded(tcmalloc):
     code = ("import os; from baxter_nash.diagrams.run.allocator import malloc_in_use; "
             "print(malloc_in_use(), os.environ.get('LD_PRELOAD', 'none'))")
-    assert _under(f"{tcmalloc}:libm.so.6", "glibc", code) == ["glibc", "libm.so.6"]
-    assert _under(str(tcmalloc), "glibc", code) == ["glibc", "none"]
+    assert _wrapped(code, "glibc", f"{tcmalloc}:libm.so.6").stdout.split() == ["glibc",
+                                                                                "libm.so.6"]
+    assert _wrapped(code, "glibc", str(tcmalloc)).stdout.split() == ["glibc", "none"]
 
 
 def test_the_wrapper_refuses_a_bad_choice_and_no_command_in_one_line():

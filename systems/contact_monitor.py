@@ -26,8 +26,11 @@ class ContactMonitor(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self.Update)
 
     def Update(self, context, discrete_state):
-        finger, first, deepest = context.get_discrete_state(0).get_value().tolist()
-        results = self.contact_results.Eval(context)
+        """Drake hands `discrete_state` in holding the record, so it is written only when
+        a value changes."""
+        record = context.get_discrete_state(0).get_value().tolist()
+        finger, first, deepest = record
+        results = self.contact_results.EvalAbstract(context).get_value()
         pair = results.point_pair_contact_info
         for i in range(results.num_point_pair_contacts()):
             info = pair(i)
@@ -45,4 +48,5 @@ class ContactMonitor(LeafSystem):
                 finger = max(finger, depth)
             elif first == NEVER and {a, b} == self.obstacle_pair:
                 first = context.get_time()
-        discrete_state.set_value(0, [finger, first, deepest])
+        if [finger, first, deepest] != record:
+            discrete_state.set_value(0, [finger, first, deepest])

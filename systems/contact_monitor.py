@@ -26,8 +26,8 @@ class ContactMonitor(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self.Update)
 
     def Update(self, context, discrete_state):
-        """Drake hands `discrete_state` in holding the record, so it is written only when
-        a value changes."""
+        """Drake fills `discrete_state` with the current record before the update, so it
+        is written only when a value changes."""
         record = context.get_discrete_state(0).get_value().tolist()
         finger, first, deepest = record
         results = self.contact_results.EvalAbstract(context).get_value()
@@ -48,5 +48,6 @@ class ContactMonitor(LeafSystem):
                 finger = max(finger, depth)
             elif first == NEVER and {a, b} == self.obstacle_pair:
                 first = context.get_time()
-        if [finger, first, deepest] != record:
-            discrete_state.set_value(0, [finger, first, deepest])
+        updated = [finger, first, deepest]
+        if updated != record:
+            discrete_state.set_value(0, updated)

@@ -256,9 +256,14 @@ def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
     gave first quartiles of 0.76 to 0.95 in eight runs (2026-12-22, 14:00 UTC); with the
     one-worker campaigns let onto both workers, 0.44 and 0.48. (One run a task it was 0.80
     to 0.89 and 0.49 to 0.51; eight runs of 2 s one a task once gave 0.67.)"""
+    import itertools
     from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_parallel_efficiency
+    tries = itertools.count()
     def measure():
-        f = paired_parallel_efficiency(_plan(16, 2.0, tmp_path), tmp_path, pairs=2, warm=True)
+        directory = tmp_path / f"try{next(tries)}"     # a campaign's output is never reused
+        directory.mkdir()
+        f = paired_parallel_efficiency(_plan(16, 2.0, directory), directory, pairs=2,
+                                       warm=True)
         assert f["pairs"] == 2 and f["quartiles"][0] <= f["quartiles"][1] < 1.3
         return f["quartiles"][0]
     assert_parallel(measure, 0.65)

@@ -248,7 +248,7 @@ def test_an_efficiency_short_of_its_bound_fails_unless_the_cores_were_busy(monke
 
 
 @pytest.mark.wallclock     # two workers need both cores: another test beside them drops it
-def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
+def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path_factory):
     """Two pairs of campaigns (1 2 2 1, 2 1 1 2) on one warmed cluster: each pair's
     efficiency lies well above a half, which two workers no faster than one would give
     (the one worker's campaigns not held to one worker), and not far above 1. Sixteen runs
@@ -256,12 +256,9 @@ def test_paired_campaigns_on_one_and_two_workers_give_an_efficiency(tmp_path):
     gave first quartiles of 0.76 to 0.95 in eight runs (2026-12-22, 14:00 UTC); with the
     one-worker campaigns let onto both workers, 0.44 and 0.48. (One run a task it was 0.80
     to 0.89 and 0.49 to 0.51; eight runs of 2 s one a task once gave 0.67.)"""
-    import itertools
     from baxter_nash.diagrams.studies.campaign_bench import _plan, paired_parallel_efficiency
-    tries = itertools.count()
     def measure():
-        directory = tmp_path / f"try{next(tries)}"     # a campaign's output is never reused
-        directory.mkdir()
+        directory = tmp_path_factory.mktemp("try")     # a try never meets another's output
         f = paired_parallel_efficiency(_plan(16, 2.0, directory), directory, pairs=2,
                                        warm=True)
         assert f["pairs"] == 2 and f["quartiles"][0] <= f["quartiles"][1] < 1.3

@@ -403,6 +403,43 @@ def test_the_local_clusters_workers_run_with_dasks_sampling_quietened():
     assert list(seen.values()) == [QUIET_WORKERS]
 
 
+def test_the_heartbeat_race_filter_drops_distributeds_own_message_and_only_it():
+    """The message is the one Dask's worker logs (read from its source), and the filter
+    drops it with its traceback while the worker's other errors still reach a handler."""
+    import inspect
+    import logging
+    import distributed.worker
+    from baxter_nash.diagrams.campaign.run import HeartbeatRace
+    source = inspect.getsource(distributed.worker.Worker.heartbeat)
+    assert f'"{HeartbeatRace.MESSAGE}"' in source
+    log = logging.getLogger("baxter_nash.test.heartbeat")
+    seen = []
+    handler = logging.Handler()
+    handler.emit = seen.append
+    log.addHandler(handler)
+    log.addFilter(HeartbeatRace())
+    try:
+        for message in (HeartbeatRace.MESSAGE, "Unexpected exception during heartbeat. "
+                        "Closing worker."):
+            try:
+                raise OSError("Stream is closed")
+            except OSError:
+                log.exception(message)
+    finally:
+        log.removeHandler(handler)
+    assert [r.getMessage() for r in seen] == ["Unexpected exception during heartbeat. "
+                                              "Closing worker."]
+
+
+def test_the_local_clusters_workers_drop_the_heartbeat_race_once():
+    import logging
+    from baxter_nash.diagrams.campaign.run import HeartbeatRace, dask_client
+    with dask_client(1) as client:
+        seen = client.run(lambda: sum(isinstance(f, HeartbeatRace) for f in
+                                      logging.getLogger("distributed.worker").filters))
+    assert list(seen.values()) == [1]
+
+
 def test_a_run_ratio_is_paired_by_round_and_the_targets_take_the_paired_figures():
     """By hand: the run took 1.0, 2.0 and 1.1 s in three rounds whose C++ loop took 0.9,
     1.8 and 1.1 s: paired 0.9, 0.9 and 1.0, median 0.9, where the minimums give

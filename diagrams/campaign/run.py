@@ -168,6 +168,7 @@ def dask_client(workers=None, scheduler=None):
                                dashboard_address=DASHBOARD, silence_logs=logging.ERROR)
     with cluster, Client(cluster) as client:
         client.run(warm_worker)
+        client.run(quiet_heartbeat_race)
         yield client
 
 
@@ -184,6 +185,25 @@ def warm_worker():
     if row["status"] != "ok":
         raise RuntimeError(f"the campaign worker's warm run failed: {row.get('error')}")
     return row["status"]
+
+
+class HeartbeatRace(logging.Filter):
+    """Drops the worker's "Failed to communicate with scheduler during heartbeat." and
+    its traceback (an OSError from a heartbeat in flight as the scheduler closes, at a
+    campaign's end or a Ctrl-C; upstream dask/distributed 7105, 7192). The worker logs it
+    and carries on; a scheduler really lost fails the campaign's own futures."""
+    MESSAGE = "Failed to communicate with scheduler during heartbeat."
+
+    def filter(self, record):
+        return record.getMessage() != self.MESSAGE
+
+
+def quiet_heartbeat_race():
+    """Install `HeartbeatRace` on this worker's `distributed.worker` logger, once."""
+    log = logging.getLogger("distributed.worker")
+    if not any(isinstance(f, HeartbeatRace) for f in log.filters):
+        log.addFilter(HeartbeatRace())
+    return True
 
 
 @contextlib.contextmanager

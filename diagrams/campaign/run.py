@@ -203,7 +203,6 @@ def quiet_heartbeat_race():
     log = logging.getLogger("distributed.worker")
     if not any(isinstance(f, HeartbeatRace) for f in log.filters):
         log.addFilter(HeartbeatRace())
-    return True
 
 
 @contextlib.contextmanager
